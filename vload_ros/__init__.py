@@ -1,0 +1,1 @@
+"""vload_ros: road roughness to moving-vehicle tyre loads."""

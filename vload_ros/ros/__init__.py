@@ -1,0 +1,1 @@
+"""Thin ROS layer: message conversion and parameter declaration helpers."""

@@ -1,0 +1,228 @@
+"""Vehicle models in the paper's matrix form M x'' + C x' + K x = C_y y' + K_y y.
+
+The matrices are written exactly as the paper's (5) (QCM), (7) (HCM 2DOF) and (9) (HCM 4DOF); the
+1DOF model is eq. (3). Eq. (4) as printed has an error (see the paper's errata) and is not used.
+
+States are measured from the static equilibrium on a flat road, so gravity only enters through the
+static wheel loads. theta keeps the paper's sign: theta > 0 lifts the front.
+
+Tyre (contact) forces are linear in the state and the road input::
+
+    Fdyn_w = k_w (y_w - R_w x) + c_w (y'_w - R_w x')      (N, compression positive)
+    F_w    = static_w + Fdyn_w
+
+where ``R_w`` picks the point the tyre spring acts on (the wheel for qcm/hcm4, the body point over
+the axle for 1dof/hcm2, whose suspension is the tyre).
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .vehicles import (HalfCar2Params, HalfCar4Params, OneDofParams, QuarterCarParams,
+                       VehicleParams, vehicle_params)
+
+DOF_NAMES = {
+    'static': (),
+    '1dof': ('x_s',),
+    'qcm': ('x_s', 'x_u'),
+    'hcm2': ('x_s', 'theta'),
+    'hcm4': ('x_1', 'x_2', 'x_s', 'theta'),
+}
+WHEEL_NAMES = {
+    '1dof': ('wheel',),
+    'qcm': ('wheel',),
+    'hcm2': ('front', 'rear'),
+    'hcm4': ('front', 'rear'),
+}
+_PARAMS_KIND = {OneDofParams: '1dof', QuarterCarParams: 'qcm',
+                HalfCar2Params: 'hcm2', HalfCar4Params: 'hcm4'}
+
+
+def _frozen(a) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class VehicleModel:
+    """A linear vehicle model with its tyres; immutable, validated at construction.
+
+    Attributes (SI units):
+        kind: one of ``static``, ``1dof``, ``qcm``, ``hcm2``, ``hcm4``.
+        params: the parameter dataclass it was built from.
+        dof_names: DOF names (m for displacements, rad for theta).
+        wheel_names: tyre names, front first.
+        wheel_offsets: longitudinal position of each tyre relative to the front (or only) tyre, m
+            (0 for the front, -(l1 + l2) for the rear).
+        cg_offset: position of the centre of gravity relative to the front tyre, m.
+        M, C, K: mass (kg, kg m^2), damping (N s/m, N m s), stiffness (N/m, N m) matrices.
+        C_y, K_y: road input matrices (n_dof x n_wheels).
+        R: tyre point selection (n_wheels x n_dof).
+        tyre_k, tyre_c: tyre stiffness (N/m) and damping (N s/m) per wheel.
+        static_loads: static wheel loads, N (sum = weight).
+        weight: total weight, N.
+        vertical_masses: kg per DOF that translates vertically, 0 for rotations.
+    """
+
+    kind: str
+    params: VehicleParams
+    dof_names: tuple[str, ...]
+    wheel_names: tuple[str, ...]
+    wheel_offsets: np.ndarray
+    cg_offset: float
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    C_y: np.ndarray
+    K_y: np.ndarray
+    R: np.ndarray
+    tyre_k: np.ndarray
+    tyre_c: np.ndarray
+    static_loads: np.ndarray
+    weight: float
+    vertical_masses: np.ndarray
+
+    def __post_init__(self) -> None:
+        n, w = len(self.dof_names), len(self.wheel_names)
+        for name, shape in (('M', (n, n)), ('C', (n, n)), ('K', (n, n)), ('C_y', (n, w)),
+                            ('K_y', (n, w)), ('R', (w, n)), ('tyre_k', (w,)), ('tyre_c', (w,)),
+                            ('static_loads', (w,)), ('wheel_offsets', (w,)),
+                            ('vertical_masses', (n,))):
+            value = _frozen(getattr(self, name))
+            if value.shape != shape:
+                raise ValueError(f'{name} must have shape {shape}, got {value.shape}')
+            if not np.all(np.isfinite(value)):
+                raise ValueError(f'{name} has non-finite entries')
+            object.__setattr__(self, name, value)
+        if n and np.any(np.linalg.eigvalsh(self.M) <= 0):
+            raise ValueError('mass matrix M must be positive definite')
+        if not np.isclose(self.static_loads.sum(), self.weight, rtol=1e-12, atol=0):
+            raise ValueError('static wheel loads must sum to the weight')
+
+    @property
+    def n_dof(self) -> int:
+        """Number of degrees of freedom."""
+        return len(self.dof_names)
+
+    @property
+    def n_wheels(self) -> int:
+        """Number of tyres."""
+        return len(self.wheel_names)
+
+    @property
+    def is_static(self) -> bool:
+        """True for the static moving load (no dynamics)."""
+        return self.kind == 'static'
+
+    def state_space(self) -> tuple[np.ndarray, np.ndarray]:
+        """Return (A, B) of s' = A s + B u with s = [x, x'] and u = [y, y'] (per wheel)."""
+        n, w = self.n_dof, self.n_wheels
+        minv = np.linalg.inv(self.M) if n else np.zeros((0, 0))
+        a = np.zeros((2 * n, 2 * n))
+        a[:n, n:] = np.eye(n)
+        a[n:, :n] = -minv @ self.K
+        a[n:, n:] = -minv @ self.C
+        b = np.zeros((2 * n, 2 * w))
+        b[n:, :w] = minv @ self.K_y
+        b[n:, w:] = minv @ self.C_y
+        return a, b
+
+
+def build_model(model: str, params: VehicleParams | None = None) -> VehicleModel:
+    """Build a model of kind ``model`` from its parameters (default: the paper preset)."""
+    if params is None:
+        params = vehicle_params(model)
+    source_kind = _PARAMS_KIND.get(type(params))
+    if source_kind is None:
+        raise TypeError(f'params must be a vehicle parameter dataclass, got {type(params).__name__}')
+    if model == 'static':
+        dyn = build_model(source_kind, params)
+        return VehicleModel(
+            kind='static', params=params, dof_names=(), wheel_names=dyn.wheel_names,
+            wheel_offsets=dyn.wheel_offsets, cg_offset=dyn.cg_offset,
+            M=np.zeros((0, 0)), C=np.zeros((0, 0)), K=np.zeros((0, 0)),
+            C_y=np.zeros((0, dyn.n_wheels)), K_y=np.zeros((0, dyn.n_wheels)),
+            R=np.zeros((dyn.n_wheels, 0)), tyre_k=dyn.tyre_k, tyre_c=dyn.tyre_c,
+            static_loads=dyn.static_loads, weight=dyn.weight, vertical_masses=np.zeros(0))
+    if model != source_kind:
+        raise ValueError(f'{model} model needs {model} parameters, got {source_kind} parameters')
+    return _BUILDERS[model](params)
+
+
+def _one_dof(p: OneDofParams) -> VehicleModel:
+    # Eq. (3): m_s x_s'' + c_s x_s' + k_s x_s = c_s y' + k_s y.
+    return VehicleModel(
+        kind='1dof', params=p, dof_names=DOF_NAMES['1dof'], wheel_names=WHEEL_NAMES['1dof'],
+        wheel_offsets=[0.0], cg_offset=0.0,
+        M=[[p.m_s]], C=[[p.c_s]], K=[[p.k_s]], C_y=[[p.c_s]], K_y=[[p.k_s]],
+        R=[[1.0]], tyre_k=[p.k_s], tyre_c=[p.c_s],
+        static_loads=[p.m_s * p.g], weight=p.m_s * p.g, vertical_masses=[p.m_s])
+
+
+def _quarter_car(p: QuarterCarParams) -> VehicleModel:
+    # Eq. (5).
+    weight = (p.m_s + p.m_u) * p.g
+    return VehicleModel(
+        kind='qcm', params=p, dof_names=DOF_NAMES['qcm'], wheel_names=WHEEL_NAMES['qcm'],
+        wheel_offsets=[0.0], cg_offset=0.0,
+        M=[[p.m_s, 0.0], [0.0, p.m_u]],
+        C=[[p.c_s, -p.c_s], [-p.c_s, p.c_s + p.c_u]],
+        K=[[p.k_s, -p.k_s], [-p.k_s, p.k_s + p.k_u]],
+        C_y=[[0.0], [p.c_u]], K_y=[[0.0], [p.k_u]],
+        R=[[0.0, 1.0]], tyre_k=[p.k_u], tyre_c=[p.c_u],
+        static_loads=[weight], weight=weight, vertical_masses=[p.m_s, p.m_u])
+
+
+def _body_shares(p) -> tuple[float, float]:
+    """Static share of the body weight on the front and rear axle (N), by moments about the CG."""
+    base = p.l1 + p.l2
+    body = p.m_s * p.g
+    return body * p.l2 / base, body * p.l1 / base
+
+
+def _half_car_2(p: HalfCar2Params) -> VehicleModel:
+    # Eq. (7).
+    l1, l2 = p.l1, p.l2
+    front, rear = _body_shares(p)
+    return VehicleModel(
+        kind='hcm2', params=p, dof_names=DOF_NAMES['hcm2'], wheel_names=WHEEL_NAMES['hcm2'],
+        wheel_offsets=[0.0, -(l1 + l2)], cg_offset=-l1,
+        M=[[p.m_s, 0.0], [0.0, p.J]],
+        C=[[p.c_f + p.c_r, p.c_f * l1 - p.c_r * l2],
+           [p.c_f * l1 - p.c_r * l2, p.c_f * l1 ** 2 + p.c_r * l2 ** 2]],
+        K=[[p.k_f + p.k_r, p.k_f * l1 - p.k_r * l2],
+           [p.k_f * l1 - p.k_r * l2, p.k_f * l1 ** 2 + p.k_r * l2 ** 2]],
+        C_y=[[p.c_f, p.c_r], [p.c_f * l1, -p.c_r * l2]],
+        K_y=[[p.k_f, p.k_r], [p.k_f * l1, -p.k_r * l2]],
+        R=[[1.0, l1], [1.0, -l2]], tyre_k=[p.k_f, p.k_r], tyre_c=[p.c_f, p.c_r],
+        static_loads=[front, rear], weight=p.m_s * p.g, vertical_masses=[p.m_s, 0.0])
+
+
+def _half_car_4(p: HalfCar4Params) -> VehicleModel:
+    # Eq. (9), DOF order x_1, x_2, x_s, theta.
+    l1, l2 = p.l1, p.l2
+    front, rear = _body_shares(p)
+    return VehicleModel(
+        kind='hcm4', params=p, dof_names=DOF_NAMES['hcm4'], wheel_names=WHEEL_NAMES['hcm4'],
+        wheel_offsets=[0.0, -(l1 + l2)], cg_offset=-l1,
+        M=np.diag([p.m_1, p.m_2, p.m_s, p.J]),
+        C=[[p.c_f + p.c_1, 0.0, -p.c_f, -l1 * p.c_f],
+           [0.0, p.c_r + p.c_2, -p.c_r, l2 * p.c_r],
+           [-p.c_f, -p.c_r, p.c_f + p.c_r, l1 * p.c_f - l2 * p.c_r],
+           [-l1 * p.c_f, l2 * p.c_r, l1 * p.c_f - l2 * p.c_r, l1 ** 2 * p.c_f + l2 ** 2 * p.c_r]],
+        K=[[p.k_f + p.k_1, 0.0, -p.k_f, -l1 * p.k_f],
+           [0.0, p.k_r + p.k_2, -p.k_r, l2 * p.k_r],
+           [-p.k_f, -p.k_r, p.k_f + p.k_r, l1 * p.k_f - l2 * p.k_r],
+           [-l1 * p.k_f, l2 * p.k_r, l1 * p.k_f - l2 * p.k_r, l1 ** 2 * p.k_f + l2 ** 2 * p.k_r]],
+        C_y=[[p.c_1, 0.0], [0.0, p.c_2], [0.0, 0.0], [0.0, 0.0]],
+        K_y=[[p.k_1, 0.0], [0.0, p.k_2], [0.0, 0.0], [0.0, 0.0]],
+        R=[[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]],
+        tyre_k=[p.k_1, p.k_2], tyre_c=[p.c_1, p.c_2],
+        static_loads=[front + p.m_1 * p.g, rear + p.m_2 * p.g],
+        weight=(p.m_s + p.m_1 + p.m_2) * p.g, vertical_masses=[p.m_1, p.m_2, p.m_s, 0.0])
+
+
+_BUILDERS = {'1dof': _one_dof, 'qcm': _quarter_car, 'hcm2': _half_car_2, 'hcm4': _half_car_4}

@@ -1,0 +1,256 @@
+"""Vehicle parameter sets: validated frozen dataclasses and the preset file.
+
+Every parameter is in SI units; the tables ``UNITS`` and ``DESCRIPTIONS`` are the single source of
+the units and meanings used in error messages, node parameter descriptors and the README.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+STANDARD_GRAVITY = 9.80665
+"""Standard acceleration of gravity (m/s^2), the default ``g`` of every vehicle."""
+
+MODEL_KINDS = ('static', '1dof', 'qcm', 'hcm2', 'hcm4')
+DYNAMIC_KINDS = ('1dof', 'qcm', 'hcm2', 'hcm4')
+DEFAULT_PRESET = {
+    'static': 'paper_hcm4',
+    '1dof': 'paper_1dof',
+    'qcm': 'paper_qcm',
+    'hcm2': 'paper_hcm2',
+    'hcm4': 'paper_hcm4',
+}
+
+UNITS = {
+    'm_s': 'kg', 'm_u': 'kg', 'm_1': 'kg', 'm_2': 'kg', 'J': 'kg m^2',
+    'c_s': 'N s/m', 'c_u': 'N s/m', 'c_f': 'N s/m', 'c_r': 'N s/m', 'c_1': 'N s/m', 'c_2': 'N s/m',
+    'k_s': 'N/m', 'k_u': 'N/m', 'k_f': 'N/m', 'k_r': 'N/m', 'k_1': 'N/m', 'k_2': 'N/m',
+    'l1': 'm', 'l2': 'm', 'g': 'm/s^2',
+}
+DESCRIPTIONS = {
+    'm_s': 'sprung (body) mass', 'm_u': 'unsprung (wheel) mass',
+    'm_1': 'front wheel mass', 'm_2': 'rear wheel mass', 'J': 'body pitch inertia about the CG',
+    'c_s': 'suspension damping', 'k_s': 'suspension stiffness',
+    'c_u': 'tyre damping', 'k_u': 'tyre stiffness',
+    'c_f': 'front suspension damping', 'k_f': 'front suspension stiffness',
+    'c_r': 'rear suspension damping', 'k_r': 'rear suspension stiffness',
+    'c_1': 'front tyre damping', 'k_1': 'front tyre stiffness',
+    'c_2': 'rear tyre damping', 'k_2': 'rear tyre stiffness',
+    'l1': 'distance CG to front axle', 'l2': 'distance CG to rear axle',
+    'g': 'acceleration of gravity',
+}
+
+# Bounds keep every accepted parameter set numerically meaningful (no overflow in the matrix
+# exponential, no NaN model). They are far outside any road vehicle.
+_BOUNDS = {
+    'kg': (0.0, 1.0e6, False),        # (low, high, low allowed)
+    'kg m^2': (0.0, 1.0e8, False),
+    'N/m': (0.0, 1.0e10, False),
+    'N s/m': (0.0, 1.0e8, True),
+    'm': (0.0, 50.0, True),
+    'm/s^2': (0.0, 100.0, False),
+}
+
+
+def _check_field(name: str, value: Any) -> float:
+    unit = UNITS[name]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f'{name} ({DESCRIPTIONS[name]}, {unit}) must be a number, got {value!r}')
+    value = float(value)
+    low, high, low_ok = _BOUNDS[unit]
+    if not math.isfinite(value):
+        raise ValueError(f'{name} ({DESCRIPTIONS[name]}, {unit}) must be finite, got {value}')
+    if value < low or (value == low and not low_ok):
+        rel = '>=' if low_ok else '>'
+        raise ValueError(f'{name} ({DESCRIPTIONS[name]}) must be {rel} {low:g} {unit}, got {value:g}')
+    if value > high:
+        raise ValueError(f'{name} ({DESCRIPTIONS[name]}) must be <= {high:g} {unit}, got {value:g}')
+    return value
+
+
+class _Validated:
+    """Mixin: validate and normalise every field to float in ``__post_init__``."""
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            object.__setattr__(self, f.name, _check_field(f.name, getattr(self, f.name)))
+        self._check_geometry()
+
+    def _check_geometry(self) -> None:
+        if hasattr(self, 'l1') and self.l1 + self.l2 <= 0.0:
+            raise ValueError(f'l1 + l2 (wheelbase, m) must be > 0, got {self.l1 + self.l2:g}')
+
+    def as_dict(self) -> dict[str, float]:
+        """Return the parameters as a plain dict (SI units)."""
+        return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class OneDofParams(_Validated):
+    """1DOF model, paper eq. (3): a body on the suspension, which is also the tyre."""
+
+    m_s: float
+    c_s: float
+    k_s: float
+    g: float = STANDARD_GRAVITY
+
+
+@dataclasses.dataclass(frozen=True)
+class QuarterCarParams(_Validated):
+    """Quarter car (QCM), paper eq. (5): body and wheel, suspension and tyre."""
+
+    m_s: float
+    c_s: float
+    k_s: float
+    m_u: float
+    c_u: float
+    k_u: float
+    g: float = STANDARD_GRAVITY
+
+
+@dataclasses.dataclass(frozen=True)
+class HalfCar2Params(_Validated):
+    """Half car 2DOF (bounce, pitch), paper eq. (7): suspensions act as the tyres."""
+
+    m_s: float
+    J: float
+    l1: float
+    l2: float
+    c_f: float
+    k_f: float
+    c_r: float
+    k_r: float
+    g: float = STANDARD_GRAVITY
+
+
+@dataclasses.dataclass(frozen=True)
+class HalfCar4Params(_Validated):
+    """Half car 4DOF (bounce, pitch, two wheel hops), paper eq. (9)."""
+
+    m_s: float
+    J: float
+    l1: float
+    l2: float
+    c_f: float
+    k_f: float
+    c_r: float
+    k_r: float
+    m_1: float
+    c_1: float
+    k_1: float
+    m_2: float
+    c_2: float
+    k_2: float
+    g: float = STANDARD_GRAVITY
+
+
+PARAMS_CLASS = {
+    '1dof': OneDofParams,
+    'qcm': QuarterCarParams,
+    'hcm2': HalfCar2Params,
+    'hcm4': HalfCar4Params,
+}
+VehicleParams = OneDofParams | QuarterCarParams | HalfCar2Params | HalfCar4Params
+
+
+def default_presets_path() -> Path:
+    """Return the path of the packaged ``vehicles.yaml`` (a copy of ``config/vehicles.yaml``)."""
+    return Path(__file__).resolve().parent.parent / 'data' / 'vehicles.yaml'
+
+
+def load_presets(path: str | Path | None = None) -> dict[str, dict[str, Any]]:
+    """Load and check a presets file: ``{name: {model, source, params}}``."""
+    path = Path(path) if path is not None else default_presets_path()
+    try:
+        text = path.read_text(encoding='utf-8')
+    except OSError as exc:
+        raise ValueError(f'vehicle file {path}: cannot read ({exc.strerror})') from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        first = str(exc).splitlines()[0] if str(exc) else 'syntax error'
+        raise ValueError(f'vehicle file {path}: not valid YAML ({first})') from None
+    if not isinstance(data, dict) or not data:
+        raise ValueError(f'vehicle file {path}: expected a mapping of preset names')
+    for name, entry in data.items():
+        if not isinstance(entry, dict) or entry.get('model') not in DYNAMIC_KINDS:
+            raise ValueError(
+                f'vehicle file {path}: preset {name!r} needs `model` in {", ".join(DYNAMIC_KINDS)}')
+        if not isinstance(entry.get('params'), dict):
+            raise ValueError(f'vehicle file {path}: preset {name!r} needs a `params` mapping')
+    return data
+
+
+def make_params(model: str, values: Mapping[str, Any]) -> VehicleParams:
+    """Build the validated parameter dataclass of a dynamic model from a mapping."""
+    if model not in PARAMS_CLASS:
+        raise ValueError(f'model must be one of {", ".join(DYNAMIC_KINDS)}, got {model!r}')
+    cls = PARAMS_CLASS[model]
+    names = [f.name for f in dataclasses.fields(cls)]
+    unknown = sorted(set(values) - set(names))
+    if unknown:
+        raise ValueError(
+            f'unknown {model} parameter {unknown[0]!r}; known: {", ".join(names)}')
+    missing = [f.name for f in dataclasses.fields(cls)
+               if f.default is dataclasses.MISSING and f.name not in values]
+    if missing:
+        raise ValueError(
+            f'{model} parameter {missing[0]} ({DESCRIPTIONS[missing[0]]}, '
+            f'{UNITS[missing[0]]}) is missing')
+    return cls(**dict(values))
+
+
+def vehicle_params(model: str, vehicle: str | Path | None = None,
+                   overrides: Mapping[str, Any] | None = None) -> VehicleParams:
+    """Resolve a vehicle: a preset name or a YAML file, plus overrides, validated.
+
+    For the ``static`` model any preset may be used; for a dynamic model the preset must be of that
+    model. ``vehicle`` may be a preset name of the packaged file, or ``FILE.yaml`` holding either
+    presets (the first one is used unless ``FILE.yaml:NAME``) or a flat mapping of parameters.
+    """
+    if model not in MODEL_KINDS:
+        raise ValueError(f'model must be one of {", ".join(MODEL_KINDS)}, got {model!r}')
+    vehicle = DEFAULT_PRESET[model] if vehicle in (None, '') else str(vehicle)
+    preset_model, values = _resolve_vehicle(vehicle)
+    if model != 'static' and preset_model != model:
+        raise ValueError(
+            f'vehicle {vehicle!r} is a {preset_model} vehicle; it cannot drive the {model} model')
+    merged = dict(values)
+    merged.update(overrides or {})
+    return make_params(preset_model, merged)
+
+
+def _resolve_vehicle(vehicle: str) -> tuple[str, dict[str, Any]]:
+    path, sep, name = vehicle.rpartition(':')
+    if not (sep and path.lower().endswith(('.yaml', '.yml'))):
+        path, name = vehicle, ''
+    if path.lower().endswith(('.yaml', '.yml')):
+        return _vehicle_from_file(Path(path), name or None)
+    presets = load_presets()
+    if vehicle not in presets:
+        raise ValueError(f'unknown vehicle preset {vehicle!r}; known: {", ".join(presets)}')
+    entry = presets[vehicle]
+    return entry['model'], dict(entry['params'])
+
+
+def _vehicle_from_file(path: Path, name: str | None) -> tuple[str, dict[str, Any]]:
+    try:
+        raw = yaml.safe_load(path.read_text(encoding='utf-8'))
+    except OSError as exc:
+        raise ValueError(f'vehicle file {path}: cannot read ({exc.strerror})') from None
+    except yaml.YAMLError as exc:
+        first = str(exc).splitlines()[0] if str(exc) else 'syntax error'
+        raise ValueError(f'vehicle file {path}: not valid YAML ({first})') from None
+    if isinstance(raw, dict) and 'model' in raw and 'params' in raw:
+        raw = {path.stem: raw}
+    if isinstance(raw, dict) and raw and all(isinstance(v, dict) for v in raw.values()):
+        presets = load_presets(path)
+        key = name or next(iter(presets))
+        if key not in presets:
+            raise ValueError(f'vehicle file {path}: no preset {key!r}; has {", ".join(presets)}')
+        return presets[key]['model'], dict(presets[key]['params'])
+    raise ValueError(f'vehicle file {path}: expected presets `NAME: {{model: ..., params: {{...}}}}`')

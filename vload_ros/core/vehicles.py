@@ -58,6 +58,12 @@ _BOUNDS = {
 
 def _check_field(name: str, value: Any) -> float:
     unit = UNITS[name]
+    if isinstance(value, str):
+        # PyYAML reads `1.0e6` (no sign in the exponent) as text; accept numeric text.
+        try:
+            value = float(value)
+        except ValueError:
+            pass
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ValueError(f'{name} ({DESCRIPTIONS[name]}, {unit}) must be a number, got {value!r}')
     value = float(value)

@@ -924,14 +924,17 @@ def moving_average(profile: RoadProfile, length: float) -> RoadProfile:
     return RoadProfile(profile.x0, profile.dx, zs)
 
 
-def envelope(profile: RoadProfile, length: float, kind: str = 'sinc2') -> RoadProfile:
+def envelope(profile: RoadProfile, length: float, kind: str = 'sinc2',
+             truncate: bool = False) -> RoadProfile:
     """Return ``profile`` filtered by a tyre footprint of length ``length`` (m).
 
-    ``kind='sinc2'``: convolution with the kernel sinc^2(s / L) / L (numpy sinc, unit area), whose
-    transform is the triangle max(0, 1 - |n| L) (cycles/m): wavelengths shorter than the footprint
-    are removed.  The kernel is truncated at |s| <= 10 L (the 2 % tail beyond carries no
-    wavelength-selective information) and renormalized to unit sum, so a constant or linear profile
-    passes unchanged; the ends are padded with the end values, as the road holds them.
+    ``kind='sinc2'``: convolution with the footprint shape of the vehicle core
+    (vload_ros.core.footprint, paper eq. (1)), q(s) ~ sinc^2(2 pi s / L) with sinc(u) = sin(u) / u,
+    normalized to unit area.  Untruncated, its transform is the triangle max(0, 1 - |n| L / 2)
+    (n in cycles/m): wavelengths shorter than L / 2 are removed.  The kernel is cut at |s| <= 10 L
+    (the 1 % tail beyond is negligible), or at the main lobe |s| <= L / 2 with ``truncate``, and
+    renormalized to unit sum, so a constant or linear profile passes unchanged.  The ends are
+    padded with the end values, as the road holds them.
     ``kind='average'``: moving average over L (see :func:`moving_average`).
     """
     if not isinstance(profile, RoadProfile):
@@ -941,9 +944,12 @@ def envelope(profile: RoadProfile, length: float, kind: str = 'sinc2') -> RoadPr
         return moving_average(profile, length)
     if kind != 'sinc2':
         raise ValueError(f"envelope kind must be 'sinc2' or 'average', got {kind!r}")
-    half = int(math.ceil(10.0 * length / profile.dx))
+    reach = 0.5 * length if truncate else 10.0 * length
+    half = int(math.floor(reach / profile.dx + 1e-9))
+    if half < 1:
+        return profile
     s = profile.dx * np.arange(-half, half + 1, dtype=np.float64)
-    kern = np.sinc(s / length) ** 2
+    kern = np.sinc(2.0 * s / length) ** 2
     kern /= kern.sum()
     zp = np.pad(profile.z, half, mode='edge')
     zf = oaconvolve(zp, kern, mode='valid')

@@ -1,0 +1,185 @@
+"""Parse a road specification string into a Road.
+
+Grammar::
+
+    SPEC  := TERM ('+' TERM)*
+    TERM  := TYPE [':' KEY '=' VALUE (',' KEY '=' VALUE)*]
+
+Types and keys (SI units; [optional]):
+
+=========  ======================================================================================
+flat       (no keys)
+harmonic   amplitude (m), wavelength (m) or omega (rad/s, needs the speed: L = 2 pi v / omega),
+           [phase (rad), 0]
+iso8608    class (A-H), [seed (int), 0], [waviness (-), 2], [length (m), default_length],
+           [dx (m), default_dx], [n_min (cycles/m), 0.011], [n_max (cycles/m), 2.83], [x0 (m), 0],
+           [gd0 (m^3), class value]
+bump       height (m, < 0 for a pothole), length (m), [at (m, start chainage), 0]
+step       height (m), [at (m), 0]
+ramp       height (m), length (m), [at (m), 0]
+csv        path (file: chainage m, elevation m), [dx (m), median spacing]
+=========  ======================================================================================
+
+A '+' starts a new term only when a type name follows it, so exponents such as ``1e+3`` are numbers.
+Superposed terms become a :class:`~vload_ros.core.road.SuperposedRoad` that evaluates each term on
+its own: analytic terms (harmonic, bump, step, ramp) stay exact, nothing is resampled.
+Every error is a ValueError with a one-line message naming the term and key.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+from vload_ros.core import road as _road
+
+__all__ = ['parse_road_spec', 'ROAD_TYPES', 'DEFAULT_LENGTH', 'DEFAULT_DX']
+
+#: Default length (m) and spacing (m) of generated (gridded) roads.
+DEFAULT_LENGTH = 1000.0
+DEFAULT_DX = 0.05
+
+# type -> {key: unit}; the unit '' marks a non-numeric key.
+ROAD_TYPES: dict[str, dict[str, str]] = {
+    'flat': {},
+    'harmonic': {'amplitude': 'm', 'wavelength': 'm', 'omega': 'rad/s', 'phase': 'rad'},
+    'iso8608': {'class': '', 'seed': 'int', 'waviness': '-', 'length': 'm', 'dx': 'm',
+                'n_min': 'cycles/m', 'n_max': 'cycles/m', 'x0': 'm', 'gd0': 'm^3'},
+    'bump': {'height': 'm', 'length': 'm', 'at': 'm'},
+    'step': {'height': 'm', 'at': 'm'},
+    'ramp': {'height': 'm', 'length': 'm', 'at': 'm'},
+    'csv': {'path': '', 'dx': 'm'},
+}
+_REQUIRED = {
+    'harmonic': ('amplitude',),
+    'iso8608': ('class',),
+    'bump': ('height', 'length'),
+    'step': ('height',),
+    'ramp': ('height', 'length'),
+    'csv': ('path',),
+}
+# Split on '+' only before a type name followed by ':', another '+' or the end.
+_SPLIT = re.compile(r'\+(?=\s*[A-Za-z_][A-Za-z0-9_]*\s*(?::|\+|$))')
+
+
+def _hint(rtype: str, key: str) -> str:
+    unit = ROAD_TYPES[rtype][key]
+    return {'': {'class': 'A-H', 'path': 'file name'}.get(key, 'text'),
+            'int': 'integer'}.get(unit, unit)
+
+
+def _number(term: str, key: str, text: str, unit: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise ValueError(f"road spec '{term}': {key} = {text!r} is not a number ({unit})") from None
+    if not math.isfinite(v):
+        raise ValueError(f"road spec '{term}': {key} = {text!r} must be finite ({unit})")
+    return v
+
+
+def _parse_term(term: str) -> tuple[str, dict[str, str]]:
+    head, sep, rest = term.partition(':')
+    rtype = head.strip().lower()
+    if not rtype:
+        raise ValueError(f"road spec '{term}': missing road type (one of "
+                         f"{', '.join(ROAD_TYPES)})")
+    if rtype not in ROAD_TYPES:
+        raise ValueError(f"road spec: unknown road type '{head.strip()}' (one of "
+                         f"{', '.join(ROAD_TYPES)})")
+    keys: dict[str, str] = {}
+    if sep and rest.strip():
+        for item in rest.split(','):
+            if not item.strip():
+                raise ValueError(f"road spec '{term}': empty key=value item")
+            k, eq, v = item.partition('=')
+            k = k.strip().lower()
+            if not eq or not k or not v.strip():
+                raise ValueError(f"road spec '{term}': expected key=value, got '{item.strip()}'")
+            if k not in ROAD_TYPES[rtype]:
+                allowed = ', '.join(ROAD_TYPES[rtype]) or 'none'
+                raise ValueError(f"road spec '{term}': unknown key '{k}' for {rtype} (allowed: "
+                                 f'{allowed})')
+            if k in keys:
+                raise ValueError(f"road spec '{term}': key '{k}' given twice")
+            keys[k] = v.strip()
+    for k in _REQUIRED.get(rtype, ()):
+        if k not in keys:
+            raise ValueError(f"road spec '{term}': missing key '{k}' ({_hint(rtype, k)})")
+    return rtype, keys
+
+
+def _build(term: str, rtype: str, keys: dict[str, str], speed, default_length, default_dx):
+    units = ROAD_TYPES[rtype]
+    num = {k: _number(term, k, v, units[k]) for k, v in keys.items() if units[k] not in ('', 'int')}
+    try:
+        if rtype == 'flat':
+            return _road.FlatRoad()
+        if rtype == 'harmonic':
+            if ('wavelength' in num) == ('omega' in num):
+                raise ValueError('give exactly one of wavelength (m) or omega (rad/s)')
+            if 'omega' in num:
+                if speed is None or not (math.isfinite(float(speed)) and float(speed) > 0.0):
+                    raise ValueError(f'omega (rad/s) needs a vehicle speed > 0 m/s, got {speed!r}')
+                if num['omega'] <= 0.0:
+                    raise ValueError(f"omega must be > 0 rad/s, got {keys['omega']}")
+                wavelength = 2.0 * math.pi * float(speed) / num['omega']
+            else:
+                wavelength = num['wavelength']
+            return _road.HarmonicRoad(num['amplitude'], wavelength, num.get('phase', 0.0))
+        if rtype == 'iso8608':
+            seed = 0
+            if 'seed' in keys:
+                try:
+                    seed = int(keys['seed'])
+                except ValueError:
+                    raise ValueError(f"seed = {keys['seed']!r} is not an integer") from None
+            return _road.iso8608(keys['class'], seed=seed,
+                                 length=num.get('length', default_length),
+                                 dx=num.get('dx', default_dx),
+                                 waviness=num.get('waviness', 2.0),
+                                 n_min=num.get('n_min', _road.ISO8608_N_MIN),
+                                 n_max=num.get('n_max', _road.ISO8608_N_MAX),
+                                 x0=num.get('x0', 0.0), gd0=num.get('gd0'))
+        if rtype == 'bump':
+            return _road.BumpRoad(num['height'], num['length'], num.get('at', 0.0))
+        if rtype == 'step':
+            return _road.StepRoad(num['height'], num.get('at', 0.0))
+        if rtype == 'ramp':
+            return _road.RampRoad(num['height'], num['length'], num.get('at', 0.0))
+        if rtype == 'csv':
+            return _road.from_csv(keys['path'], dx=num.get('dx'))
+    except ValueError as exc:
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ValueError(f"road spec '{term}': {msg}") from None
+    raise AssertionError(rtype)  # pragma: no cover  (ROAD_TYPES and _build disagree)
+
+
+def parse_road_spec(spec: str, speed: float | None = None, *,
+                    default_length: float = DEFAULT_LENGTH,
+                    default_dx: float = DEFAULT_DX) -> _road.Road:
+    """Parse ``TYPE[:key=value,...][+TYPE...]`` into a Road (see the module docstring).
+
+    :param spec: the specification
+    :param speed: vehicle speed, m/s; only needed by ``harmonic:omega=...``
+    :param default_length: length of gridded generated roads without a ``length`` key, m
+    :param default_dx: spacing of gridded generated roads without a ``dx`` key, m
+    :raises ValueError: one-line message naming the bad term, key or value
+    """
+    if not isinstance(spec, str):
+        raise ValueError(f'road spec must be a string, got {type(spec).__name__}')
+    if not spec.strip():
+        raise ValueError('road spec is empty (e.g. flat, iso8608:class=C,seed=1)')
+    if re.search(r'^\s*\+|\+\s*$|\+\s*\+', spec):
+        raise ValueError(f"road spec '{spec.strip()}': empty term around '+'")
+    terms = _SPLIT.split(spec)
+    roads = []
+    for term in terms:
+        t = term.strip()
+        if not t:
+            raise ValueError(f"road spec '{spec.strip()}': empty term around '+'")
+        rtype, keys = _parse_term(t)
+        roads.append(_build(t, rtype, keys, speed, default_length, default_dx))
+    if len(roads) == 1:
+        return roads[0]
+    return _road.SuperposedRoad(roads)

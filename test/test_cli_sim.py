@@ -4,7 +4,7 @@ import pytest
 
 from vload_ros.cli.sim import main
 from vload_ros.core.models import build_model
-from vload_ros.core.simulate import output_columns
+from vload_ros.core.batch import output_columns
 
 
 def run(capsys, *argv):

@@ -4,7 +4,8 @@ import pytest
 
 from vload_ros.core.discretize import discretize
 from vload_ros.core.models import build_model
-from vload_ros.core.simulate import Stepper, output_columns, simulate
+from vload_ros.core.batch import output_columns, simulate
+from vload_ros.core.simulate import Stepper
 from vload_ros.core.vehicles import STANDARD_GRAVITY, vehicle_params
 
 from _roads import CosineRoad, FlatTestRoad, MultiSineRoad
@@ -132,7 +133,7 @@ def test_stepper_equals_batch(kind):
 
 
 def test_chunked_batch_is_seamless():
-    from vload_ros.core.simulate import simulate_chunks
+    from vload_ros.core.batch import simulate_chunks
     model = build_model('hcm4')
     road = MultiSineRoad(seed=4)
     whole = simulate(model, road, 20.0, 2.0, 1e-3)

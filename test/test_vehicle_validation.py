@@ -4,7 +4,7 @@ import pytest
 
 from vload_ros.core.frequency import harmonic_response
 from vload_ros.core.models import build_model
-from vload_ros.core.simulate import simulate
+from vload_ros.core.batch import simulate
 
 from _roads import CosineRoad
 

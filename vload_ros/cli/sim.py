@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.models import build_model
-from ..core.simulate import output_columns, simulate_chunks
+from ..core.batch import output_columns, simulate_chunks
 from ..core.vehicles import MODEL_KINDS, vehicle_params
 
 EXIT_USAGE = 2

@@ -1,0 +1,140 @@
+# vload_ros: set-up, build, test and run without a system ROS (PyPI wheels) or with /opt/ros/jazzy.
+#
+#   make run    start roughness_node + vehicle_node (default config) + load_monitor; Ctrl-C stops all
+#   make test   run every test (includes a colcon build + ament index + two-process DDS test)
+#
+# Each target does the set-up it needs: `.venv` (pinned wheels, or --system-site-packages when
+# ROS_DISTRO=jazzy is sourced) and `colcon build` into install/.  Stamp files make re-runs cheap:
+# pip runs only when requirements/*.txt changed, colcon only when package sources changed.
+# DDS stays on this machine: every ROS process gets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a
+# non-zero ROS_DOMAIN_ID (tests: a random one per run; run/sim/bench: env.sh's per-user default).
+
+SHELL := /bin/bash
+.SHELLFLAGS := -eu -o pipefail -c
+.DEFAULT_GOAL := setup
+.DELETE_ON_ERROR:
+
+VENV        ?= .venv
+# Which ROS: a sourced Jazzy (system route) or the PyPI wheels in the venv.
+ifeq ($(ROS_DISTRO),jazzy)
+ROS_MODE    := system
+# ROS' Python modules are built for the distribution's interpreter: the venv must use it too.
+PYTHON      ?= /usr/bin/python3
+VENV_FLAGS  := --system-site-packages
+REQS        := requirements/dev.txt
+else
+ROS_MODE    := wheels
+PYTHON      ?= python3
+VENV_FLAGS  :=
+REQS        := requirements/ros-jazzy.txt requirements/dev.txt
+endif
+
+VENV_STAMP  := $(VENV)/.vload-stamp-$(ROS_MODE)
+BUILD_STAMP := install/.vload-build-stamp
+LOCK        := build/.vload-setup.lock
+# Package sources: a change here (or in the venv) triggers a colcon rebuild.
+PKG_SOURCES := package.xml setup.py setup.cfg \
+               $(shell find vload_ros config resource -type f -not -name '*.pyc' \
+                       -not -path '*/__pycache__/*' 2>/dev/null)
+COLCON_ARGS ?=
+PYTEST_ARGS ?=
+ARGS        ?=
+PARAMS_FILE ?=
+
+# Run a command in the project environment (venv or /opt/ros, install/, DDS variables).
+IN_ENV := source ./env.sh &&
+
+.PHONY: help setup venv build test run bench sim clean distclean
+
+help:
+	@sed -n '1,11p' Makefile
+	@echo 'targets: setup build test run bench sim clean distclean'
+	@echo 'variables: ARGS= PARAMS_FILE= PYTEST_ARGS= COLCON_ARGS=--symlink-install PYTHON= VENV='
+
+# ---------------------------------------------------------------- set-up
+# The lock serialises concurrent `make` runs in one tree (pip or colcon racing corrupts them).
+setup: build
+
+venv:
+	@mkdir -p build
+	@flock $(LOCK) $(MAKE) -s --no-print-directory $(VENV_STAMP)
+
+build: venv
+	@flock $(LOCK) $(MAKE) -s --no-print-directory $(BUILD_STAMP)
+
+$(VENV_STAMP): $(REQS)
+	@if [ -e $(VENV)/.vload-mode ] && [ "$$(cat $(VENV)/.vload-mode)" != "$(ROS_MODE)" ]; then \
+	  echo "== $(VENV) was made for ROS route '$$(cat $(VENV)/.vload-mode)', now '$(ROS_MODE)': recreating"; \
+	  rm -rf $(VENV); fi
+	@if [ ! -x $(VENV)/bin/python ]; then \
+	  command -v $(PYTHON) >/dev/null || { echo "error: $(PYTHON) not found (need Python >= 3.10)"; exit 1; }; \
+	  $(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 10))' \
+	    || { echo "error: $(PYTHON) is older than 3.10"; exit 1; }; \
+	  echo "== creating $(VENV) ($(ROS_MODE) ROS) with $$($(PYTHON) --version)"; \
+	  $(PYTHON) -m venv $(VENV_FLAGS) $(VENV) \
+	    || { echo "error: venv failed; on Debian/Ubuntu: sudo apt install python3-venv"; rm -rf $(VENV); exit 1; }; \
+	fi
+	@echo $(ROS_MODE) > $(VENV)/.vload-mode
+	@# colcon must never crawl the venv: the ROS wheels ship package.xml files under share/.
+	@touch $(VENV)/COLCON_IGNORE
+	@echo "== pip install -r $(REQS)"
+	@# (the grep only drops this machine's noise about empty local index directories)
+	@$(VENV)/bin/python -m pip install --disable-pip-version-check -q $(addprefix -r ,$(REQS)) 2>&1 \
+	  | { grep -v -e 'is ignored: it is neither a file nor a directory' || true; }
+	@rm -f $(VENV)/.vload-stamp-*
+	@touch $@
+
+$(BUILD_STAMP): $(VENV_STAMP) $(PKG_SOURCES)
+	@echo "== colcon build into install/"
+	@# Only the venv: colcon needs no ament prefix (in the system route ROS is sourced already).
+	@source $(VENV)/bin/activate && colcon --log-base log build --paths . --build-base build --install-base install \
+	    --event-handlers console_direct- $(COLCON_ARGS)
+	@touch $@
+
+# ---------------------------------------------------------------- test
+# A fresh random domain per run keeps parallel runs apart (conftest.py also locks the id).
+# VLOAD_REQUIRE_ROS=1: tests needing rclpy/colcon fail instead of skipping.
+test: build
+	@$(IN_ENV) export ROS_DOMAIN_ID=$$(( (RANDOM + $$$$) % 101 + 1 )) VLOAD_REQUIRE_ROS=1 && \
+	  echo "== pytest (ROS_DOMAIN_ID=$$ROS_DOMAIN_ID, $$ROS_AUTOMATIC_DISCOVERY_RANGE)" && \
+	  python -m pytest $(PYTEST_ARGS)
+
+# ---------------------------------------------------------------- run
+# The nodes are started from the ament index (install/ prefix), like `ros2 run`, each in its own
+# process group (set -m); the trap sends SIGINT to every group on Ctrl-C/exit, then escalates.
+run: build
+	@$(IN_ENV) \
+	prefix=$$(python -c "from ament_index_python.packages import get_package_prefix as p; print(p('vload_ros'))") && \
+	share=$$prefix/share/vload_ros/config && exe=$$prefix/lib/vload_ros && \
+	extra=() && if [ -n "$(PARAMS_FILE)" ]; then extra=(--params-file "$(PARAMS_FILE)"); fi && \
+	pfile() { if [ -f "$$share/$$1.yaml" ]; then echo "--params-file $$share/$$1.yaml"; fi; } && \
+	echo "== make run: ROS_DOMAIN_ID=$$ROS_DOMAIN_ID (LOCALHOST). Ctrl-C stops everything." && \
+	set -m && pgids=() && \
+	stop() { \
+	  trap - INT TERM HUP EXIT; \
+	  for g in "$${pgids[@]}"; do kill -INT -- -$$g 2>/dev/null || true; done; \
+	  for _ in $$(seq 50); do alive=0; for g in "$${pgids[@]}"; do \
+	    kill -0 -- -$$g 2>/dev/null && alive=1; done; [ $$alive = 0 ] && break; sleep 0.1; done; \
+	  for g in "$${pgids[@]}"; do kill -TERM -- -$$g 2>/dev/null || true; done; \
+	  sleep 0.5; for g in "$${pgids[@]}"; do kill -KILL -- -$$g 2>/dev/null || true; done; \
+	  wait 2>/dev/null || true; echo "== make run: stopped"; }; \
+	trap 'stop; exit 130' INT TERM HUP && trap stop EXIT && \
+	for node in roughness_node vehicle_node load_monitor; do \
+	  if [ ! -x "$$exe/$$node" ]; then echo "error: $$exe/$$node missing"; exit 1; fi; \
+	  "$$exe/$$node" --ros-args $$(pfile $$node) "$${extra[@]}" $(ARGS) & pgids+=($$!); \
+	done; \
+	wait -n || true; echo "== make run: a process exited; stopping the others"
+
+# ---------------------------------------------------------------- tools
+bench: build
+	@$(IN_ENV) for f in bench/*.py; do [ -e "$$f" ] || continue; echo "== $$f"; python "$$f"; done
+
+sim: build
+	@$(IN_ENV) vload-sim $(ARGS)
+
+clean:
+	rm -rf build install log .pytest_cache .hypothesis
+	find vload_ros test bench -name __pycache__ -type d -prune -exec rm -rf {} + 2>/dev/null || true
+
+distclean: clean
+	rm -rf $(VENV) *.egg-info

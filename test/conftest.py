@@ -1,0 +1,84 @@
+"""Test session set-up: DDS confinement, ament index, source-tree imports, shared fixtures.
+
+Runs before any test module imports rclpy, because rcl reads the discovery variables when a
+context is initialised and child processes inherit ``os.environ``:
+
+- ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` always (a wider range is overridden), and
+  ``ROS_STATIC_PEERS`` / ``ROS_DISCOVERY_SERVER`` removed: nothing may leave loopback;
+- ``ROS_DOMAIN_ID`` non-zero: kept if set (``make test`` sets a random one in 1..101), else
+  derived from the pid.  The id is locked (``flock`` on a file in the temp dir) for the session so
+  that two concurrent test sessions on this machine never share a domain: if another session holds
+  it, the next free id is taken;
+- ``AMENT_PREFIX_PATH`` gets the venv prefix (``sys.prefix``) when the PyPI ROS wheels live there:
+  the wheels never set it and the ament index would miss the message packages;
+- the repository root goes first on ``sys.path`` so ``vload_ros`` is the source tree under test.
+"""
+import fcntl
+import os
+import sys
+import tempfile
+
+TEST_DIR = os.path.dirname(os.path.abspath(__file__))
+REPO_ROOT = os.path.dirname(TEST_DIR)
+if sys.path[:1] != [REPO_ROOT]:
+    sys.path.insert(0, REPO_ROOT)
+if TEST_DIR not in sys.path:
+    sys.path.insert(1, TEST_DIR)
+
+DOMAIN_MIN, DOMAIN_MAX = 1, 101  # ids whose RTPS ports never collide with ephemeral ports
+_domain_lock = None  # open file holding the flock for the whole session
+
+
+def _lock_domain(preferred):
+    """Lock and return the first free domain id in 1..101 starting at ``preferred``."""
+    global _domain_lock
+    span = DOMAIN_MAX - DOMAIN_MIN + 1
+    for k in range(span):
+        domain = DOMAIN_MIN + (preferred - DOMAIN_MIN + k) % span
+        path = os.path.join(tempfile.gettempdir(), 'vload_ros-dds-domain-{}.lock'.format(domain))
+        f = open(path, 'a')
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        _domain_lock = f
+        return domain
+    return preferred  # all ids held: share rather than fail (still local-only)
+
+
+def _confine_dds():
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ.pop('ROS_STATIC_PEERS', None)
+    os.environ.pop('ROS_DISCOVERY_SERVER', None)
+    try:
+        wanted = int(os.environ.get('ROS_DOMAIN_ID', ''))
+    except ValueError:
+        wanted = 0
+    if not DOMAIN_MIN <= wanted <= DOMAIN_MAX:
+        wanted = DOMAIN_MIN + os.getpid() % (DOMAIN_MAX - DOMAIN_MIN + 1)
+    os.environ['ROS_DOMAIN_ID'] = str(_lock_domain(wanted))
+
+
+def _fix_ament_prefix_path():
+    if not os.path.isdir(os.path.join(sys.prefix, 'share', 'ament_index')):
+        return  # system ROS: /opt/ros/jazzy/setup.bash set AMENT_PREFIX_PATH already
+    parts = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    if sys.prefix not in parts:
+        os.environ['AMENT_PREFIX_PATH'] = os.pathsep.join(parts + [sys.prefix])
+
+
+_confine_dds()
+_fix_ament_prefix_path()
+assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+assert int(os.environ['ROS_DOMAIN_ID']) != 0
+
+# Shared fixtures (pytest registers fixtures imported into a conftest).
+from ros_helpers import make_node, ros_context, ros_executor  # noqa: E402,F401
+
+
+def pytest_report_header(config):
+    """Show the DDS confinement of this session in pytest's header."""
+    return 'DDS: ROS_DOMAIN_ID={} ROS_AUTOMATIC_DISCOVERY_RANGE={} VLOAD_REQUIRE_ROS={}'.format(
+        os.environ['ROS_DOMAIN_ID'], os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'],
+        os.environ.get('VLOAD_REQUIRE_ROS', '0'))

@@ -1,0 +1,186 @@
+"""Launch-free rclpy test helpers: own Context, executor, bounded spinning, node processes.
+
+Modelled on rclpy's own test/test_node.py: every test gets a fresh ``rclpy.context.Context``
+initialised with ``args=[]`` (so pytest's ``sys.argv`` is never parsed as ROS arguments) and shut
+down with ``rclpy.try_shutdown(context=...)``; nodes are created with ``context=`` and spun by a
+``SingleThreadedExecutor(context=...)``.  Waiting is always ``spin_until`` (spin_once with a small
+timeout until a predicate holds), never ``time.sleep``.
+
+Jazzy's rclpy (7.1.x) has no ``with rclpy.init():`` context manager, hence the explicit fixtures.
+The fixtures are re-exported by ``conftest.py``; test modules that need rclpy at import time call
+``import_rclpy()`` first.
+"""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+#: Set by ``make test`` / ``.ci/run``: ROS must be there, so its absence fails instead of skipping.
+REQUIRE_ROS = os.environ.get('VLOAD_REQUIRE_ROS') == '1'
+
+
+def ros_unavailable(reason):
+    """Skip (or, under ``VLOAD_REQUIRE_ROS=1``, fail) because a ROS piece is genuinely missing."""
+    if REQUIRE_ROS:
+        pytest.fail('VLOAD_REQUIRE_ROS=1 but ' + reason, pytrace=False)
+    pytest.skip(reason, allow_module_level=True)
+
+
+def import_rclpy():
+    """Return the ``rclpy`` module, or skip the calling test/module if it cannot be imported."""
+    try:
+        import rclpy
+        import rclpy.context  # noqa: F401
+        import rclpy.executors  # noqa: F401
+    except ImportError as exc:  # only a genuinely missing rclpy skips; other errors propagate
+        ros_unavailable('rclpy is not importable ({}): run the tests via `make test`'.format(exc))
+    return rclpy
+
+
+@pytest.fixture
+def ros_context():
+    """Yield a fresh initialised ``rclpy.context.Context``; shut down after the test."""
+    rclpy = import_rclpy()
+    context = rclpy.context.Context()
+    rclpy.init(args=[], context=context)
+    try:
+        yield context
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+@pytest.fixture
+def ros_executor(ros_context):
+    """Yield a ``SingleThreadedExecutor`` bound to ``ros_context``."""
+    rclpy = import_rclpy()
+    executor = rclpy.executors.SingleThreadedExecutor(context=ros_context)
+    try:
+        yield executor
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+
+
+@pytest.fixture
+def make_node(ros_context, ros_executor):
+    """Return a factory ``make_node(cls_or_name, **kwargs)`` creating nodes in ``ros_context``.
+
+    ``cls_or_name`` is a ``Node`` subclass (constructed with ``context=ros_context`` and the
+    keyword arguments) or a plain node name (an ``rclpy.node.Node``).  Each node is added to
+    ``ros_executor`` and destroyed after the test.
+    """
+    import_rclpy()
+    from rclpy.node import Node
+
+    nodes = []
+
+    def factory(cls_or_name, **kwargs):
+        kwargs.setdefault('context', ros_context)
+        if isinstance(cls_or_name, str):
+            node = Node(cls_or_name, **kwargs)
+        else:
+            node = cls_or_name(**kwargs)
+        nodes.append(node)
+        ros_executor.add_node(node)
+        return node
+
+    yield factory
+    for node in reversed(nodes):
+        ros_executor.remove_node(node)
+        node.destroy_node()
+
+
+def spin_until(executor, predicate, timeout_s=5.0, spin_period_s=0.05):
+    """Spin ``executor`` until ``predicate()`` is true or ``timeout_s`` (s) elapsed.
+
+    Each ``spin_once`` waits at most ``spin_period_s`` (s) for work, so an idle graph costs no
+    busy loop and the predicate is re-checked at least that often.  Returns the final value of
+    ``predicate()`` (``bool``), so tests write ``assert spin_until(...)``.
+    """
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        remaining = deadline - time.monotonic()
+        if remaining <= 0.0:
+            return bool(predicate())
+        executor.spin_once(timeout_sec=min(spin_period_s, remaining))
+    return True
+
+
+def ros_child_env(extra_prefixes=(), extra_pythonpath=()):
+    """Return an environment for child ROS processes (``ros2 run``-like, no ``launch``).
+
+    Children get the DDS confinement of this session (LOCALHOST, same non-zero domain id), an
+    ``AMENT_PREFIX_PATH`` with ``extra_prefixes`` first and the venv prefix (``sys.prefix``) last,
+    ``PYTHONPATH`` with ``extra_pythonpath`` first, and ``LD_LIBRARY_PATH`` with the wheels'
+    libraries (the ``.pth`` hook only helps Python children).
+    """
+    env = dict(os.environ)
+    prefixes = [str(p) for p in extra_prefixes]
+    prefixes += [p for p in env.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    if sys.prefix not in prefixes:
+        prefixes.append(sys.prefix)
+    env['AMENT_PREFIX_PATH'] = os.pathsep.join(dict.fromkeys(prefixes))
+    paths = [str(p) for p in extra_pythonpath]
+    paths += [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p]
+    env['PYTHONPATH'] = os.pathsep.join(dict.fromkeys(paths))
+    env['LD_LIBRARY_PATH'] = os.pathsep.join(dict.fromkeys(
+        [p for p in env.get('LD_LIBRARY_PATH', '').split(os.pathsep) if p] + wheel_library_dirs()))
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env.pop('ROS_STATIC_PEERS', None)
+    env.pop('ROS_DISCOVERY_SERVER', None)
+    assert int(env['ROS_DOMAIN_ID']) != 0, 'conftest.py sets a non-zero ROS_DOMAIN_ID'
+    # Unbuffered so a failing child's log is complete when the test reports it.
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+def wheel_library_dirs():
+    """Return the shared-library directories of the PyPI ROS wheels in this venv (may be [])."""
+    site = os.path.join(sys.prefix, 'lib', 'python{}.{}'.format(*sys.version_info[:2]),
+                        'site-packages')
+    dirs = [os.path.join(sys.prefix, 'lib')]
+    if os.path.isdir(site):
+        dirs += sorted(os.path.join(site, d) for d in os.listdir(site)
+                       if d.startswith('ros_') and d.endswith('.libs'))
+    return [d for d in dirs if os.path.isdir(d)]
+
+
+class NodeProcess:
+    """A node executable run as a child process in its own process group (like ``ros2 run``).
+
+    Output goes to a log file (``.log_text()`` for assertion messages).  ``stop()`` sends SIGINT
+    to the group (rclpy's clean shutdown path), then SIGTERM/SIGKILL after ``grace_s`` (s).
+    """
+
+    def __init__(self, argv, env, log_path):
+        """Start ``argv`` with ``env``; stdout and stderr go to ``log_path``."""
+        self.argv = [str(a) for a in argv]
+        self.log_path = log_path
+        self._log = open(log_path, 'wb')
+        self.proc = subprocess.Popen(self.argv, env=env, stdout=self._log,
+                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                     start_new_session=True)
+
+    def log_text(self):
+        """Return what the process wrote so far."""
+        self._log.flush()
+        with open(self.log_path, 'rb') as f:
+            return f.read().decode('utf-8', 'replace')
+
+    def stop(self, grace_s=5.0):
+        """Stop the process group; return the exit code."""
+        for sig, wait_s in ((signal.SIGINT, grace_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
+            if self.proc.poll() is not None:
+                break
+            try:
+                os.killpg(self.proc.pid, sig)
+            except ProcessLookupError:
+                break
+            try:
+                self.proc.wait(timeout=wait_s)
+            except subprocess.TimeoutExpired:
+                continue
+        self._log.close()
+        return self.proc.wait()

@@ -112,12 +112,13 @@ class RoadProfile:
     :param x0: chainage of the first sample, m
     :param dx: sample spacing, m (> 0)
     :param z: elevations, m (finite, at least 2 samples); copied, stored read-only as float64
+    :param source: what generated the samples (e.g. the ISO8608Params), kept as ``.source``
     """
 
     __slots__ = ('_x0', '_dx', '_inv_dx', '_z', '_m', '_n', '_x_end', '_z_first', '_z_last',
-                 '_zi', '_mi')
+                 '_zi', '_mi', '_source')
 
-    def __init__(self, x0: float, dx: float, z: ArrayLike):
+    def __init__(self, x0: float, dx: float, z: ArrayLike, *, source=None):
         x0 = _finite('RoadProfile x0', x0, 'm')
         dx = _positive('RoadProfile dx', dx, 'm')
         za = np.array(z, dtype=np.float64)
@@ -144,6 +145,7 @@ class RoadProfile:
         self._z_last = float(za[-1])
         self._zi = za.item
         self._mi = m.item
+        self._source = source
 
     @classmethod
     def from_samples(cls, x: ArrayLike, z: ArrayLike) -> 'RoadProfile':
@@ -181,6 +183,11 @@ class RoadProfile:
     def z(self) -> np.ndarray:
         """Elevation samples, m (read-only float64 view)."""
         return self._z
+
+    @property
+    def source(self):
+        """Generator parameters of the samples (e.g. ISO8608Params), or None."""
+        return self._source
 
     @property
     def n(self) -> int:
@@ -584,6 +591,37 @@ def sample(road: Road, x0: float, dx: float, n: int) -> RoadProfile:
     return RoadProfile(x0, dx, road.elevation(x))
 
 
+def to_profile(road: Road, x0: float = 0.0, length: float = 1000.0,
+               dx: float = 0.05) -> RoadProfile:
+    """Return ``road`` as a RoadProfile.
+
+    A RoadProfile is returned as is.  A road with gridded parts (a SuperposedRoad) is sampled on
+    the finest part grid over the common extent [x_start, x_end], aligned with that part's samples.
+    A purely analytic road is sampled on [x0, x0 + length] (m) at ``dx`` (m), the last sample at or
+    before x0 + length.
+    """
+    if isinstance(road, RoadProfile):
+        return road
+    grids = [p for p in getattr(road, 'parts', ()) if isinstance(p, RoadProfile)]
+    if grids:
+        g = min(grids, key=lambda p: p.dx)
+        lo, hi = float(road.x_start), float(road.x_end)
+        k0 = int(math.ceil((lo - g.x0) / g.dx - 1e-9))
+        start = g.x0 + k0 * g.dx
+        n = int(math.floor((hi - start) / g.dx + 1e-9)) + 1
+        if n < 2:
+            raise ValueError(f'road extent {lo:g} .. {hi:g} m holds fewer than 2 samples of '
+                             f'dx = {g.dx:g} m')
+        return sample(road, start, g.dx, n)
+    x0 = _finite('profile x0', x0, 'm')
+    length = _positive('profile length', length, 'm')
+    dx = _positive('profile dx', dx, 'm')
+    n = int(math.floor(length / dx + 1e-9)) + 1
+    if n < 2:
+        raise ValueError(f'profile length ({length:g} m) is shorter than dx ({dx:g} m)')
+    return sample(road, x0, dx, n)
+
+
 # --------------------------------------------------------------------------------------------------
 # Simple generators
 # --------------------------------------------------------------------------------------------------
@@ -769,7 +807,7 @@ def generate_iso8608(params: ISO8608Params) -> RoadProfile:
     z = np.empty(N + 1, dtype=np.float64)
     z[:N] = zp
     z[N] = zp[0]
-    return RoadProfile(params.x0, params.dx, z)
+    return RoadProfile(params.x0, params.dx, z, source=params)
 
 
 def iso8608(road_class: str = 'C', *, length: float = 1000.0, dx: float = 0.05, seed=0,

@@ -1,0 +1,199 @@
+"""vload-road: generate a road from a spec, write it as CSV, plot it with its PSD, print a summary.
+
+Examples::
+
+    vload-road iso8608:class=C,seed=1,length=2000 --csv road.csv --plot road.png
+    vload-road "iso8608:class=B,seed=3 + bump:height=0.08,length=3,at=500" --plot bump.png
+    vload-road csv:path=measured.csv --envelope 0.2
+
+Spec grammar: see vload_ros.core.roadspec (or docs/road.md).  Analytic roads (harmonic, bump, ...)
+are sampled on [x0, x0 + length] at dx.  Errors are printed as one line, exit status 2 for bad
+arguments, 1 for a failed run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+import numpy as np
+
+from vload_ros.core import road as _road
+from vload_ros.core.roadspec import DEFAULT_DX, DEFAULT_LENGTH, parse_road_spec
+
+
+class _ArgError(Exception):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise _ArgError(message)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog='vload-road', description=__doc__.split('\n\n')[0],
+                formatter_class=argparse.RawDescriptionHelpFormatter,
+                epilog='spec: TYPE[:key=value,...][+TYPE...], types flat, harmonic, iso8608, bump, '
+                       'step, ramp, csv (see docs/road.md)')
+    p.add_argument('spec', help='road spec, e.g. iso8608:class=C,seed=1')
+    p.add_argument('--length', type=float, default=DEFAULT_LENGTH,
+                   help=f'length of generated/sampled roads, m (default {DEFAULT_LENGTH:g})')
+    p.add_argument('--dx', type=float, default=DEFAULT_DX,
+                   help=f'spacing of generated/sampled roads, m (default {DEFAULT_DX:g})')
+    p.add_argument('--x0', type=float, default=0.0,
+                   help='first chainage when sampling an analytic road, m (default 0)')
+    p.add_argument('--speed', type=float, default=None,
+                   help='vehicle speed, m/s (needed by harmonic:omega=...)')
+    p.add_argument('--envelope', type=float, default=None, metavar='L',
+                   help='filter by a tyre footprint of length L, m')
+    p.add_argument('--envelope-kind', choices=('sinc2', 'average'), default='sinc2',
+                   help='footprint shape (default sinc2)')
+    p.add_argument('--csv', metavar='FILE', help='write chainage_m,elevation_m to FILE')
+    p.add_argument('--plot', metavar='FILE', help='write a PNG of the profile and its PSD')
+    p.add_argument('--no-iri', action='store_true', help='skip the IRI (Golden Car) computation')
+    return p
+
+
+def _iso_parts(road) -> list:
+    """Return the ISO8608Params of the spec's iso8608 terms."""
+    parts = getattr(road, 'parts', (road,))
+    return [p.source for p in parts if isinstance(p, _road.RoadProfile)
+            and isinstance(p.source, _road.ISO8608Params)]
+
+
+def welch_psd(profile: _road.RoadProfile) -> tuple[np.ndarray, np.ndarray]:
+    """Return (n cycles/m, one-sided PSD m^3) of the profile by Welch (Hann, 50 % overlap).
+
+    Segments are about 10 / n_min (900 m) long to resolve the lowest ISO 8608 band, but at most half
+    the profile so that at least 3 segments are averaged.
+    """
+    from scipy.signal import welch
+    n = profile.n
+    target = int(10.0 / (_road.ISO8608_N_MIN * profile.dx))
+    nperseg = max(8, min(target, n // 2))
+    nperseg = 1 << int(math.floor(math.log2(nperseg)))
+    f, pxx = welch(profile.z, fs=1.0 / profile.dx, window='hann', nperseg=min(nperseg, n),
+                   detrend='linear')
+    return f[1:], pxx[1:]
+
+
+def _band_average(f: np.ndarray, pxx: np.ndarray, per_octave: int):
+    """Average a PSD over fractional-octave bands; return (band centres, averages), non-empty only."""
+    if f.size == 0:
+        return f, pxx
+    edges = f[0] * 2.0 ** (np.arange(0, int(per_octave * math.log2(f[-1] / f[0])) + 2) / per_octave)
+    idx = np.searchsorted(edges, f, side='right') - 1
+    cnt = np.bincount(idx, minlength=edges.size)
+    tot = np.bincount(idx, weights=pxx, minlength=edges.size)
+    keep = cnt > 0
+    centres = np.sqrt(edges * edges * 2.0 ** (1.0 / per_octave))
+    return centres[keep], tot[keep] / cnt[keep]
+
+
+def _plot(path: str, profile: _road.RoadProfile, iso: list, title: str) -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9.0, 7.5), constrained_layout=True)
+    stride = max(1, profile.n // 20000)
+    ax1.plot(profile.x[::stride], 1e3 * profile.z[::stride], lw=0.6, color='k')
+    ax1.set_xlabel('chainage x (m)')
+    ax1.set_ylabel('elevation z (mm)')
+    ax1.set_title(title, fontsize=9)
+    ax1.grid(True, alpha=0.3)
+    f, pxx = welch_psd(profile)
+    ax2.loglog(f, pxx, lw=0.5, color='0.6', label='Welch PSD of the profile')
+    fb, pb = _band_average(f, pxx, 6)
+    ax2.loglog(fb, pb, lw=1.2, color='k', marker='.', ms=3, label='1/6-octave band average')
+    n_lo = min(f[0], 0.5 * _road.ISO8608_N_MIN) if f.size else 0.005
+    n_hi = 0.5 / profile.dx
+    nn = np.logspace(math.log10(n_lo), math.log10(n_hi), 200)
+    for c, gd0 in _road.ISO8608_GD0.items():
+        ax2.loglog(nn, gd0 * (nn / _road.ISO8608_N0) ** -2.0, lw=0.6, ls='--', color='0.7')
+        ax2.annotate(c, (nn[-1], gd0 * (nn[-1] / _road.ISO8608_N0) ** -2.0), fontsize=7,
+                     color='0.45', xytext=(3, 0), textcoords='offset points', va='center')
+    for params in iso:
+        band = np.logspace(math.log10(params.n_min), math.log10(params.n_max), 100)
+        # logspace end points may round just outside the band, where the PSD is 0.
+        band[0], band[-1] = params.n_min, params.n_max
+        ax2.loglog(band, params.psd(band), lw=1.6, color='tab:red',
+                   label=f'ISO 8608 class {params.road_class}: Gd(n0) = {params.gd_n0:.3g} m^3, '
+                         f'w = {params.waviness:g}')
+    ax2.set_xlim(n_lo, n_hi)
+    ax2.set_xlabel('spatial frequency n (cycles/m)')
+    ax2.set_ylabel('displacement PSD Gd(n) (m^3)')
+    ax2.set_title('dashed: ISO 8608 class centres A-H (w = 2)', fontsize=8)
+    ax2.grid(True, which='both', alpha=0.3)
+    positive = pxx[pxx > 0]
+    if positive.size:
+        ax2.set_ylim(max(positive.min(), positive.max() * 1e-9) / 3.0, positive.max() * 30.0)
+    ax2.legend(fontsize=8, loc='lower left')
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _run(args) -> int:
+    if args.plot:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            raise ValueError('--plot needs matplotlib (pip install matplotlib)') from None
+    road = parse_road_spec(args.spec, speed=args.speed, default_length=args.length,
+                           default_dx=args.dx)
+    profile = _road.to_profile(road, x0=args.x0, length=args.length, dx=args.dx)
+    if args.envelope is not None:
+        profile = _road.envelope(profile, args.envelope, kind=args.envelope_kind)
+    iso = _iso_parts(road)
+    z = profile.z
+    print(f'road: {args.spec.strip()}')
+    print(f'chainage: {profile.x_start:.6g} .. {profile.x_end:.6g} m  (length {profile.length:.6g} '
+          f'm, dx {profile.dx:.6g} m, {profile.n} samples)')
+    print(f'elevation: rms {1e3 * float(np.std(z)):.4g} mm about the mean, min '
+          f'{1e3 * float(z.min()):.4g} mm, max {1e3 * float(z.max()):.4g} mm')
+    for params in iso:
+        print(f'iso8608 class {params.road_class}: Gd(n0) {params.gd_n0:.4g} m^3, w '
+              f'{params.waviness:g}, band {params.n_min:g} .. {params.n_max:g} cycles/m, '
+              f'analytic rms {1e3 * params.rms():.4g} mm')
+    if not args.no_iri:
+        from vload_ros.core.iri import iri
+        print(f'IRI (Golden Car, 80 km/h): {iri(profile):.4g} m/km')
+    if args.csv:
+        try:
+            _road.write_csv(profile, args.csv)
+        except OSError as exc:
+            raise ValueError(f"cannot write csv '{args.csv}': {exc.strerror or exc}") from None
+        print(f'csv: {args.csv}')
+    if args.plot:
+        try:
+            _plot(args.plot, profile, iso, args.spec.strip())
+        except OSError as exc:
+            raise ValueError(f"cannot write plot '{args.plot}': {exc.strerror or exc}") from None
+        print(f'plot: {args.plot}')
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run vload-road with ``argv`` (default sys.argv[1:]); return the exit status."""
+    try:
+        args = _parser().parse_args(argv)
+    except _ArgError as exc:
+        print(f'vload-road: error: {exc}', file=sys.stderr)
+        return 2
+    except SystemExit as exc:  # --help
+        return int(exc.code or 0)
+    try:
+        return _run(args)
+    except (ValueError, MemoryError) as exc:
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        print(f'vload-road: error: {msg}', file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print('vload-road: interrupted', file=sys.stderr)
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

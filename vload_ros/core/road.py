@@ -225,6 +225,9 @@ class RoadProfile:
     # evaluation -----------------------------------------------------------------------------------
     def _locate(self, x: np.ndarray):
         u = (x - self._x0) * self._inv_dx
+        # Beyond the last sample the scalar path returns z[-1] itself, not the cubic at t = 1
+        # (equal only to rounding): keep both paths bit-identical.
+        beyond = u >= self._n - 1
         np.clip(u, 0.0, self._n - 1, out=u)
         with np.errstate(invalid='ignore'):
             i = u.astype(np.intp)
@@ -232,7 +235,7 @@ class RoadProfile:
         # casts to an arbitrary index, clipped here, and its NaN t propagates to the result.
         np.clip(i, 0, self._n - 2, out=i)
         u -= i
-        return i, u
+        return i, u, beyond
 
     def _elevation1(self, x: float) -> float:
         u = (x - self._x0) * self._inv_dx
@@ -278,14 +281,17 @@ class RoadProfile:
             f = self._elevation1
             return np.array([f(v) for v in xa.ravel().tolist()],
                             dtype=np.float64).reshape(xa.shape)
-        i, t = self._locate(xa)
+        i, t, beyond = self._locate(xa)
         z0 = self._z[i]
         m0 = self._m[i]
         d = self._z[i + 1] - z0
         m1 = self._m[i + 1]
         c2 = 3.0 * d - 2.0 * m0 - m1
         c3 = m0 + m1 - 2.0 * d
-        return z0 + t * (m0 + t * (c2 + t * c3))
+        out = z0 + t * (m0 + t * (c2 + t * c3))
+        if beyond.any():
+            out[beyond] = self._z_last
+        return out
 
     def slope(self, x: ArrayLike) -> np.ndarray:
         """Return the slope dz/dx (-) at chainage x (m), 0 outside the grid; a float for scalar x."""
@@ -296,7 +302,7 @@ class RoadProfile:
             f = self._slope1
             return np.array([f(v) for v in xa.ravel().tolist()],
                             dtype=np.float64).reshape(xa.shape)
-        i, t = self._locate(xa.copy())
+        i, t, _ = self._locate(xa.copy())
         z0 = self._z[i]
         m0 = self._m[i]
         d = self._z[i + 1] - z0

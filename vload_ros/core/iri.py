@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.ndimage import uniform_filter1d
 
 from vload_ros.core import road as _road
 
@@ -72,6 +73,26 @@ def _as_profile(road, x_start, x_end, dx) -> _road.RoadProfile:
     return _road.sample(road, lo, step, n)
 
 
+def _smooth(prof: _road.RoadProfile, base: float) -> _road.RoadProfile:
+    """ASTM E1926 moving average over k = max(1, round(base / dx)) samples, valid part only.
+
+    Padding the ends (as the road's own moving_average does) would bend a constant-slope profile
+    near its ends and excite the car; ASTM E1926 shortens the profile by k - 1 samples instead.
+    """
+    if not (math.isfinite(float(base)) and float(base) > 0.0):
+        raise ValueError(f'iri smoothing must be > 0 m or None, got {base!r}')
+    k = max(1, int(round(float(base) / prof.dx)))
+    if k == 1:
+        return prof
+    if prof.n - k + 1 < 2:
+        raise ValueError(f'iri: profile ({prof.length:g} m) shorter than the {base:g} m smoothing')
+    zs = uniform_filter1d(prof.z, size=k, mode='nearest')
+    first = k // 2
+    # uniform_filter1d centres the window of sample i on i - (k // 2) + (k - 1) / 2.
+    return _road.RoadProfile(prof.x0 + (first - (k // 2) + 0.5 * (k - 1)) * prof.dx, prof.dx,
+                             zs[first:first + prof.n - k + 1])
+
+
 def iri(road: _road.Road, x_start: float | None = None, x_end: float | None = None, *,
         dx: float | None = None, smoothing: float | None = IRI_SMOOTHING,
         speed: float = IRI_SPEED) -> float:
@@ -90,7 +111,7 @@ def iri(road: _road.Road, x_start: float | None = None, x_end: float | None = No
 
     prof = _as_profile(road, x_start, x_end, dx)
     if smoothing:
-        prof = _road.moving_average(prof, smoothing)
+        prof = _smooth(prof, smoothing)
     speed = float(speed)
     if not (math.isfinite(speed) and speed > 0.0):
         raise ValueError(f'iri speed must be > 0 m/s, got {speed!r}')

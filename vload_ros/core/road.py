@@ -101,6 +101,18 @@ def _positive(name: str, value, unit: str) -> float:
 # --------------------------------------------------------------------------------------------------
 
 
+def _node_slopes(z: np.ndarray) -> np.ndarray:
+    """Return np.gradient(z) (per sample), bit for bit, without its full-size temporaries."""
+    m = np.empty_like(z)
+    m[0] = z[1] - z[0]
+    m[-1] = z[-1] - z[-2]
+    if z.size > 2:
+        inner = m[1:-1]
+        np.subtract(z[2:], z[:-2], out=inner)
+        inner *= 0.5
+    return m
+
+
 class RoadProfile:
     """Elevation on a uniform chainage grid, C1 piecewise-cubic Hermite interpolation.
 
@@ -118,10 +130,10 @@ class RoadProfile:
     __slots__ = ('_x0', '_dx', '_inv_dx', '_z', '_m', '_n', '_x_end', '_z_first', '_z_last',
                  '_zi', '_mi', '_source')
 
-    def __init__(self, x0: float, dx: float, z: ArrayLike, *, source=None):
+    def __init__(self, x0: float, dx: float, z: ArrayLike, *, source=None, _owned=False):
         x0 = _finite('RoadProfile x0', x0, 'm')
         dx = _positive('RoadProfile dx', dx, 'm')
-        za = np.array(z, dtype=np.float64)
+        za = z if _owned else np.array(z, dtype=np.float64)
         if za.ndim != 1:
             raise ValueError(f'RoadProfile z must be 1-D (m), got shape {za.shape}')
         if za.size < 2:
@@ -132,7 +144,7 @@ class RoadProfile:
         za.flags.writeable = False
         # Node slopes in grid units (dz per sample), i.e. dx * dz/dx, so the Hermite basis needs
         # no scaling per evaluation.
-        m = np.gradient(za)
+        m = _node_slopes(za)
         m.flags.writeable = False
         self._x0 = x0
         self._dx = dx
@@ -809,11 +821,13 @@ def generate_iso8608(params: ISO8608Params) -> RoadProfile:
             phase[-1] = 0.0
         coef[k_lo:k_hi + 1] = amp * np.exp(1j * phase)
     zp = np.fft.irfft(coef, n=N)
+    del coef  # 16 bytes per sample: free it before the next full-size allocation
     # One period of the periodic road plus its closing sample: the road spans [x0, x0 + N dx].
     z = np.empty(N + 1, dtype=np.float64)
     z[:N] = zp
     z[N] = zp[0]
-    return RoadProfile(params.x0, params.dx, z, source=params)
+    del zp
+    return RoadProfile(params.x0, params.dx, z, source=params, _owned=True)
 
 
 def iso8608(road_class: str = 'C', *, length: float = 1000.0, dx: float = 0.05, seed=0,

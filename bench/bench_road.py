@@ -1,0 +1,100 @@
+"""Benchmark of the road core: ISO 8608 generation of 1e7 samples, evaluation, IRI.
+
+Prints the CPU model, core count, timings and memory.  Run: ``python3 bench/bench_road.py``
+(options: ``--samples N``, ``--repeat R``, ``--no-iri``).
+"""
+import argparse
+import os
+import platform
+import resource
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from vload_ros.core import road as R  # noqa: E402
+
+
+def cpu_model() -> str:
+    try:
+        with open('/proc/cpuinfo', encoding='utf-8') as fh:
+            for line in fh:
+                if line.startswith('model name'):
+                    return line.split(':', 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def best_of(fn, repeat):
+    times = []
+    out = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--samples', type=int, default=10_000_000)
+    ap.add_argument('--repeat', type=int, default=3)
+    ap.add_argument('--no-iri', action='store_true')
+    args = ap.parse_args()
+
+    dx = 0.01
+    length = args.samples * dx
+    print(f'cpu: {cpu_model()}')
+    print(f'cores: {os.cpu_count()} logical, python {platform.python_version()}, '
+          f'numpy {np.__version__}')
+
+    def gen():
+        return R.iso8608('C', length=length, dx=dx, seed=1)
+
+    t_gen, prof = best_of(gen, args.repeat)
+    print(f'iso8608 class C, {length / 1000:g} km at {dx * 100:g} cm ({prof.n} samples): '
+          f'{t_gen:.2f} s (best of {args.repeat}), {prof.n / t_gen / 1e6:.1f} M samples/s')
+    print(f'  rms {1e3 * np.std(prof.z):.4f} mm (analytic {1e3 * R.iso8608_rms("C"):.4f} mm)')
+
+    tracemalloc.start()
+    gen()
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    print(f'  memory: profile {(prof.z.nbytes + 8 * prof.n) / 2**20:.0f} MiB (z + node slopes), '
+          f'peak traced during generation {peak / 2**20:.0f} MiB, process max RSS {rss:.0f} MiB')
+
+    rng = np.random.default_rng(0)
+    xs = rng.uniform(0.0, length, 1_000_000)
+    t_vec, _ = best_of(lambda: prof.elevation(xs), args.repeat)
+    print(f'elevation, 1e6 random chainages: {t_vec * 1e3:.1f} ms ({t_vec * 1e6 / xs.size:.3f} us/point)')
+    pts = [float(v) for v in xs[:20000]]
+    t0 = time.perf_counter()
+    for v in pts:
+        prof.elevation(v)
+        prof.slope(v)
+    t_sc = (time.perf_counter() - t0) / len(pts)
+    two = np.array([1234.5, 1231.9])
+    t0 = time.perf_counter()
+    for _ in range(20000):
+        prof.elevation(two)
+        prof.slope(two)
+    t_two = (time.perf_counter() - t0) / 20000
+    print(f'elevation + slope, one float chainage: {t_sc * 1e6:.2f} us; array of 2 wheels: '
+          f'{t_two * 1e6:.2f} us')
+
+    if not args.no_iri:
+        from vload_ros.core.iri import iri
+        short = R.iso8608('C', length=10_000.0, dx=0.05, seed=1)
+        t_iri, value = best_of(lambda: iri(short), 1)
+        print(f'IRI of 10 km at 5 cm ({short.n} samples): {value:.3f} m/km in {t_iri:.2f} s')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -119,9 +119,14 @@ class Stepper:
     def set_speed(self, speed: float) -> None:
         """Change the speed from the current step on (m/s); the chainage stays continuous."""
         speed = check_speed(speed)
-        self._ref_x = self._front_x(self.step_count)
-        self._ref_step = self.step_count
+        front = self._front_x(self.step_count)
         self._speed = speed
+        self.relocate(front)
+
+    def relocate(self, front_x: float) -> None:
+        """Move the front tyre to chainage ``front_x`` (m) from the current step on, state kept."""
+        self._ref_x = float(front_x)
+        self._ref_step = self.step_count
         self._eval_road(self._u, self._ref_x)
 
     def set_road(self, road) -> None:

@@ -1,0 +1,238 @@
+"""vehicle_node, launch-free: nodes in-process with their own Context, spun by an executor."""
+import numpy as np
+import pytest
+
+from ros_helpers import import_rclpy, spin_until
+
+rclpy = import_rclpy()
+
+from builtin_interfaces.msg import Time  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
+from geometry_msgs.msg import PointStamped, WrenchStamped  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from sensor_msgs.msg import JointState, PointCloud2  # noqa: E402
+
+from vload_ros.core.batch import simulate  # noqa: E402
+from vload_ros.core.models import build_model  # noqa: E402
+from vload_ros.core.road import RoadProfile, iso8608  # noqa: E402
+from vload_ros.core.simulate import Stepper  # noqa: E402
+from vload_ros.core.vehicles import vehicle_params  # noqa: E402
+from vload_ros.ros.conversions import profile_to_pointcloud2, road_info_msg  # noqa: E402
+from vload_ros.vehicle_node import VehicleNode  # noqa: E402
+
+LATCHED = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+RELIABLE = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
+MS = 1_000_000
+
+
+class RoadSource:
+    """Test publisher of road/profile + road/info (latched), like roughness_node."""
+
+    def __init__(self, node, namespace=''):
+        self.node = node
+        self.cloud_pub = node.create_publisher(PointCloud2, f'{namespace}road/profile', LATCHED)
+        self.info_pub = node.create_publisher(DiagnosticStatus, f'{namespace}road/info', LATCHED)
+
+    def publish(self, profile, stamp_ns, max_points=5000):
+        stamp = Time(sec=stamp_ns // 10 ** 9, nanosec=stamp_ns % 10 ** 9)
+        chunks = profile_to_pointcloud2(profile.x, 0.0, profile.z, 'road', stamp, max_points)
+        for c in chunks:
+            self.cloud_pub.publish(c)
+        self.info_pub.publish(road_info_msg(stamp, 'road', len(chunks), profile.z.size,
+                                            profile.x[0], profile.x[-1]))
+
+
+class Recorder:
+    def __init__(self, node, msg_type, topic, qos=RELIABLE):
+        self.msgs = []
+        node.create_subscription(msg_type, topic, self.msgs.append, qos)
+
+
+def stamp_ns(msg):
+    return msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec
+
+
+def vehicle(make_node, *params, namespace=None):
+    overrides = [Parameter(n, value=v) for n, v in params]
+    kwargs = dict(parameter_overrides=overrides)
+    if namespace:
+        kwargs['namespace'] = namespace
+    return make_node(VehicleNode, **kwargs)
+
+
+@pytest.fixture
+def road():
+    return iso8608('C', length=400.0, dx=0.05, seed=7)
+
+
+def test_lockstep_with_clock_exact_steps_and_equal_to_batch(make_node, ros_executor, road):
+    helper = make_node('test_helper')
+    source = RoadSource(helper)
+    clock_pub = helper.create_publisher(Clock, '/clock', 10)
+    front = Recorder(helper, WrenchStamped, 'contact/front/wrench')
+    rear = Recorder(helper, WrenchStamped, 'contact/rear/wrench')
+    points = Recorder(helper, PointStamped, 'contact/rear/point')
+    node = vehicle(make_node, ('use_sim_time', True), ('model', 'hcm4'), ('speed', 20.0),
+                   ('start_x', 5.0), ('dt', 0.001))
+    source.publish(road, 1)
+    t0 = 3_000 * MS
+
+    def tick(t_ns):
+        clock_pub.publish(Clock(clock=Time(sec=t_ns // 10 ** 9, nanosec=t_ns % 10 ** 9)))
+
+    # The node starts at the first tick after the road arrived: advance the clock by steps until
+    # the first loads come; their stamp is the simulation origin.
+    k0 = 0
+    while not front.msgs and k0 < 2000:
+        tick(t0 + k0 * MS)
+        spin_until(ros_executor, lambda: bool(front.msgs), timeout_s=0.05)
+        k0 += 1
+    assert front.msgs, 'no loads after the road and /clock were published'
+    t0 = stamp_ns(front.msgs[0])
+    n_steps = 300
+    for k in range(1, n_steps + 1):
+        # Lockstep: the next clock value only once the loads of the previous step arrived.
+        tick(t0 + k * MS)
+        assert spin_until(ros_executor, lambda: len(rear.msgs) >= k + 1 and len(front.msgs) >= k + 1
+                          and len(points.msgs) >= k + 1, timeout_s=5), f'step {k}'
+    # Paused clock: republishing the same time integrates nothing.
+    for _ in range(5):
+        tick(t0 + n_steps * MS)
+    spin_until(ros_executor, lambda: False, timeout_s=0.3)
+    assert len(front.msgs) == n_steps + 1
+    stamps = np.array([stamp_ns(m) for m in front.msgs])
+    np.testing.assert_array_equal(stamps, t0 + MS * np.arange(n_steps + 1))
+
+    model = build_model('hcm4', vehicle_params('hcm4'))
+    # The road as the node sees it: decoded from the message's float64 samples.
+    road = RoadProfile.from_samples(road.x, road.z)
+    # Bit for bit what the core's Stepper computes ...
+    stepper = Stepper(model, road, 20.0, 1e-3, start_x=5.0)
+    ref_front, ref_rear = [], []
+    for k in range(n_steps + 1):
+        if k:
+            stepper.step()
+        out = stepper.outputs()
+        ref_front.append(out.force[0])
+        ref_rear.append(out.force[1])
+    fz_front = np.array([m.wrench.force.z for m in front.msgs])
+    fz_rear = np.array([m.wrench.force.z for m in rear.msgs])
+    assert np.ptp(fz_front) > 100.0          # the road really moves the loads
+    np.testing.assert_array_equal(fz_front, -np.array(ref_front))
+    np.testing.assert_array_equal(fz_rear, -np.array(ref_rear))
+    # ... and what vload-sim's batch engine computes, to round-off.
+    ref = simulate(model, road, 20.0, n_steps * 1e-3, 1e-3, start_x=5.0)
+    np.testing.assert_allclose(fz_front, -ref['F_front'], rtol=1e-12)
+    np.testing.assert_allclose(fz_rear, -ref['F_rear'], rtol=1e-12)
+    px = np.array([m.point.x for m in points.msgs])
+    np.testing.assert_allclose(px, ref['x_rear'], rtol=0, atol=1e-12)
+    assert all(m.header.frame_id == 'road' for m in front.msgs + points.msgs)
+    assert all(m.wrench.torque.x == m.wrench.torque.y == m.wrench.torque.z == 0.0
+               for m in front.msgs)
+
+
+def test_flat_road_static_loads(make_node, ros_executor):
+    helper = make_node('test_helper')
+    source = RoadSource(helper)
+    wrenches = Recorder(helper, WrenchStamped, 'contact/wheel/wrench')
+    odom = Recorder(helper, Odometry, 'odom')
+    joints = Recorder(helper, JointState, 'body/joint_states')
+    vehicle(make_node, ('model', 'qcm'), ('speed', 10.0))
+    source.publish(RoadProfile(0.0, 0.1, np.zeros(5001)), 1)
+    assert spin_until(ros_executor, lambda: len(wrenches.msgs) >= 20 and odom.msgs and joints.msgs,
+                      timeout_s=10)
+    static = build_model('qcm').static_loads[0]
+    assert all(m.wrench.force.z == -static for m in wrenches.msgs)
+    assert joints.msgs[-1].name == ['x_s', 'x_u']
+    assert joints.msgs[-1].position.tolist() == [0.0, 0.0]
+    assert odom.msgs[-1].twist.twist.linear.x == 10.0
+    assert odom.msgs[-1].child_frame_id == 'base_link'
+
+
+def test_waits_for_late_road_then_replaces_it(make_node, ros_executor, road):
+    helper = make_node('test_helper')
+    wrenches = Recorder(helper, WrenchStamped, 'contact/front/wrench')
+    vehicle(make_node, ('model', 'hcm2'))
+    spin_until(ros_executor, lambda: False, timeout_s=0.5)
+    assert wrenches.msgs == []                 # no road, nothing published
+    source = RoadSource(helper)                # the road comes late
+    source.publish(road, 5)
+    assert spin_until(ros_executor, lambda: len(wrenches.msgs) > 10, timeout_s=10)
+    source.publish(RoadProfile(0.0, 0.1, np.zeros(5001)), 6)   # a newer flat road
+    static = build_model('hcm2').static_loads[0]
+
+    def settled():
+        tail = wrenches.msgs[-3:]
+        return len(tail) == 3 and all(abs(m.wrench.force.z + static) < 0.05 * static for m in tail)
+    # On a flat road the loads settle back towards the static share.
+    assert spin_until(ros_executor, settled, timeout_s=15)
+
+
+def test_parameters_valid_change_applied_invalid_rejected(make_node, ros_executor, road):
+    helper = make_node('test_helper')
+    source = RoadSource(helper)
+    odom = Recorder(helper, Odometry, 'odom')
+    node = vehicle(make_node, ('model', 'qcm'), ('speed', 10.0))
+    source.publish(road, 1)
+    assert spin_until(ros_executor, lambda: bool(odom.msgs), timeout_s=10)
+    result = node.set_parameters([Parameter('speed', value=25.0)])[0]
+    assert result.successful
+    n = len(odom.msgs)
+    assert spin_until(ros_executor, lambda: len(odom.msgs) > n + 2, timeout_s=5)
+    assert odom.msgs[-1].twist.twist.linear.x == 25.0
+    for name, value, needle in [('speed', -3.0, 'speed'), ('speed', 500.0, 'speed'),
+                                ('end_of_road', 'bounce', 'end_of_road'),
+                                ('dt', 0.002, 'dt'), ('vehicle.m_s', 10.0, 'vehicle.m_s')]:
+        result = node.set_parameters([Parameter(name, value=value)])[0]
+        assert not result.successful, name
+        assert needle in result.reason, result.reason
+    assert node.get_parameter('speed').value == 25.0
+    assert node.get_parameter('dt').value == 0.001
+    assert node.get_parameter('end_of_road').value == 'stop'
+    n = len(odom.msgs)
+    assert spin_until(ros_executor, lambda: len(odom.msgs) > n + 2, timeout_s=5)
+    assert odom.msgs[-1].twist.twist.linear.x == 25.0
+
+
+def test_invalid_vehicle_override_fails_at_start_with_reason(make_node):
+    with pytest.raises(Exception, match='k_u'):
+        vehicle(make_node, ('model', 'qcm'), ('vehicle.k_u', -5.0))
+
+
+def test_two_vehicles_two_namespaces_one_road(make_node, ros_executor):
+    helper = make_node('test_helper')
+    source = RoadSource(helper, namespace='/')
+    car = Recorder(helper, WrenchStamped, '/car/contact/front/wrench')
+    truck = Recorder(helper, WrenchStamped, '/truck/contact/rear/wrench')
+    # Both vehicles drive the one road published on /road/*.
+    remap = ['--ros-args', '-r', 'road/profile:=/road/profile', '-r', 'road/info:=/road/info']
+    make_node(VehicleNode, namespace='car', cli_args=remap,
+              parameter_overrides=[Parameter('model', value='hcm4')])
+    make_node(VehicleNode, namespace='truck', cli_args=remap,
+              parameter_overrides=[Parameter('model', value='hcm4'),
+                                   Parameter('vehicle', value='truck_2axle')])
+    source.publish(RoadProfile(0.0, 0.1, np.zeros(5001)), 1)
+    assert spin_until(ros_executor, lambda: len(car.msgs) > 10 and len(truck.msgs) > 10,
+                      timeout_s=10)
+    car_front = build_model('hcm4').static_loads[0]
+    truck_rear = build_model('hcm4', vehicle_params('hcm4', 'truck_2axle')).static_loads[1]
+    assert {m.wrench.force.z for m in car.msgs} == {-car_front}
+    assert {m.wrench.force.z for m in truck.msgs} == {-truck_rear}
+
+
+def test_diagnostics_report(make_node, ros_executor, road):
+    helper = make_node('test_helper')
+    source = RoadSource(helper)
+    diags = Recorder(helper, DiagnosticArray, '/diagnostics')
+    vehicle(make_node, ('model', 'qcm'))
+    source.publish(road, 1)
+    assert spin_until(ros_executor, lambda: any(
+        kv.key == 'steps' and int(kv.value) > 0 for d in diags.msgs for s in d.status
+        for kv in s.values), timeout_s=10)
+    keys = {kv.key for kv in diags.msgs[-1].status[0].values}
+    assert {'real_time_factor', 'step_rate_hz', 'late_ticks', 'lift_off_events',
+            'road_left_m'} <= keys

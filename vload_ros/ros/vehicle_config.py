@@ -1,0 +1,93 @@
+"""Parameter table and settings of ``vehicle_node`` (one table drives declaration and validation).
+
+``model`` and ``vehicle`` are declared first (read-only): they decide which ``vehicle.<name>``
+overrides exist (one per parameter of that model, defaults from the preset, units from
+``vload_ros.core.vehicles.UNITS``).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from ..core.footprint import Footprint1D, Footprint2D
+from ..core.vehicles import DESCRIPTIONS, MODEL_KINDS, UNITS, VehicleParams
+from .parameters import ParamSpec
+
+STRUCTURE_SPECS = (
+    ParamSpec('model', 'hcm4', 'vehicle model', '', read_only=True, choices=MODEL_KINDS),
+    ParamSpec('vehicle', '', "preset of config/vehicles.yaml or FILE.yaml[:NAME]; '' = the "
+              "model's paper preset", '', read_only=True),
+)
+
+NODE_SPECS = (
+    ParamSpec('speed', 20.0, 'vehicle speed (changeable at run time)', 'm/s', (0.0, 200.0)),
+    ParamSpec('start_x', 5.0, 'chainage of the front (or only) tyre at start', 'm',
+              (-1.0e9, 1.0e9), read_only=True),
+    ParamSpec('track_y', 0.0, 'lateral position of the wheel track on the road', 'm',
+              (-100.0, 100.0), read_only=True),
+    ParamSpec('dt', 0.001, 'integration step (fixed)', 's', (1.0e-5, 0.1), read_only=True),
+    ParamSpec('publish_rate', 1000.0, 'timer rate; loads are published for every step, body '
+              'topics once per tick', 'Hz', (1.0, 10000.0), read_only=True),
+    ParamSpec('max_steps_per_tick', 200, 'most steps integrated in one tick (catch-up bound)',
+              '-', (1, 100000), read_only=True),
+    ParamSpec('max_lag', 1.0, 'lag behind the clock beyond which steps are skipped', 's',
+              (0.001, 3600.0), read_only=True),
+    ParamSpec('end_of_road', 'stop', 'at the end of the road: stop, or wrap to its start', '',
+              choices=('stop', 'wrap')),
+    ParamSpec('qos_depth', 1000, 'history depth of the reliable load topics', '-', (1, 100000),
+              read_only=True),
+    ParamSpec('road_frame', 'road', 'frame of the road (contact wrenches, points, odom)', '',
+              read_only=True),
+    ParamSpec('base_frame', 'base_link', 'body frame at the centre of gravity', '',
+              read_only=True),
+    ParamSpec('footprint.enabled', False, 'publish contact/footprint', ''),
+    ParamSpec('footprint.mode', '1d', 'footprint shape: 1d line load (N/m) or 2d pressure (Pa)',
+              '', read_only=True, choices=('1d', '2d')),
+    ParamSpec('footprint.length', 0.2, 'length of load transfer L (along the road)', 'm',
+              (0.001, 10.0), read_only=True),
+    ParamSpec('footprint.width', 0.2, 'width of load transfer (2d only)', 'm', (0.001, 10.0),
+              read_only=True),
+    ParamSpec('footprint.truncate', False, 'truncate to the main lobe (renormalized)', '',
+              read_only=True),
+    ParamSpec('footprint.points', 21, 'samples per tyre along (and across, 2d) the footprint',
+              '-', (3, 201), read_only=True),
+)
+
+
+def vehicle_specs(params: VehicleParams) -> tuple[ParamSpec, ...]:
+    """``vehicle.<name>`` overrides of every parameter of ``params``, defaulting to its values."""
+    return tuple(
+        ParamSpec(f'vehicle.{f.name}', float(getattr(params, f.name)), DESCRIPTIONS[f.name],
+                  UNITS[f.name], read_only=True)
+        for f in dataclasses.fields(params))
+
+
+@dataclasses.dataclass(frozen=True)
+class RuntimeSettings:
+    """What a parameter change may alter while the node runs; validated as a whole."""
+
+    speed: float
+    end_of_road: str
+    footprint_enabled: bool
+
+
+def build_runtime(values: dict) -> RuntimeSettings:
+    """Validate the combination of runtime parameters (ValueError names the field and unit)."""
+    speed = values['speed']
+    if not math.isfinite(speed):
+        raise ValueError(f'speed must be finite (m/s), got {speed}')
+    return RuntimeSettings(speed=float(speed), end_of_road=values['end_of_road'],
+                           footprint_enabled=bool(values['footprint.enabled']))
+
+
+def build_footprint(values: dict):
+    """Footprint object from the footprint.* parameters."""
+    if values['footprint.mode'] == '2d':
+        return Footprint2D(values['footprint.length'], values['footprint.width'],
+                           values['footprint.truncate'])
+    return Footprint1D(values['footprint.length'], values['footprint.truncate'])
+
+
+def vehicle_overrides(values: dict) -> dict[str, float]:
+    """The ``vehicle.<name>`` values as ``{name: value}``."""
+    return {k[len('vehicle.'):]: v for k, v in values.items() if k.startswith('vehicle.')}

@@ -1,0 +1,277 @@
+"""vehicle_node: drive a vehicle model along the published road and stream its tyre loads.
+
+Subscribes ``road/profile`` (sensor_msgs/PointCloud2, see roughness_node). Publishes, stamped
+with the simulation time of the state (see README "vehicle_node" for every field and sign):
+``contact/<wheel>/wrench``, ``contact/<wheel>/point`` (every integrated step),
+``contact/footprint`` (optional), ``body/joint_states``, ``body/accel``, ``odom`` (once per tick)
+and ``/diagnostics`` (1 Hz).
+
+A timer on the node clock advances the model from its last simulated time to now in whole steps
+``dt`` (``vload_ros.core.clock.StepScheduler``): with ``use_sim_time`` it runs in lockstep with
+``/clock``, without it in real time.
+"""
+from __future__ import annotations
+
+import time
+
+import rclpy
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import AccelStamped, PointStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState, PointCloud2
+
+from .core.clock import StepScheduler, TickKind
+from .core.models import build_model
+from .core.road import RoadProfile
+from .core.simulate import Stepper
+from .core.vehicles import vehicle_params
+from .ros.conversions import RoadAssembler
+from .ros.parameters import ParameterBinding, ParamTable, declare_all
+from .ros.vehicle_config import (NODE_SPECS, STRUCTURE_SPECS, build_footprint, build_runtime,
+                                 vehicle_overrides, vehicle_specs)
+from .ros.vehicle_messages import FootprintCloud, VehicleMessages
+
+ROAD_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                      history=HistoryPolicy.KEEP_LAST)
+BODY_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def _stamp(ns: int) -> Time:
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+class VehicleNode(Node):
+    """A vehicle on the road: parameters -> core model and Stepper -> ROS topics."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('vehicle_node', **kwargs)
+        structure = declare_all(self, STRUCTURE_SPECS)
+        preset = vehicle_params(structure['model'], structure['vehicle'] or None)
+        table = ParamTable(NODE_SPECS + vehicle_specs(preset), 'VehicleNodeConfig')
+        self._params = ParameterBinding(self, table, build_runtime)
+        values = self._params.values
+        self.model = build_model(
+            structure['model'],
+            vehicle_params(structure['model'], structure['vehicle'] or None,
+                           vehicle_overrides(values)))
+        self.dt = values['dt']
+        self.start_x = values['start_x']
+        self.track_y = values['track_y']
+        dt_ns = round(self.dt * 1e9)
+        sim_time = self.get_parameter('use_sim_time').value
+        self._scheduler = StepScheduler(
+            dt_ns, values['max_steps_per_tick'], round(values['max_lag'] * 1e9),
+            late_threshold=max(1, round(1.0 / (values['publish_rate'] * self.dt))),
+            start_offset_ns=0 if sim_time else dt_ns // 2)
+
+        load_qos = QoSProfile(depth=values['qos_depth'], reliability=ReliabilityPolicy.RELIABLE,
+                              history=HistoryPolicy.KEEP_LAST)
+        self._msgs = VehicleMessages(self.model, values['road_frame'], values['base_frame'],
+                                     self.track_y)
+        self._wrench_pubs = [self.create_publisher(WrenchStamped, f'contact/{w}/wrench', load_qos)
+                             for w in self.model.wheel_names]
+        self._point_pubs = [self.create_publisher(PointStamped, f'contact/{w}/point', load_qos)
+                            for w in self.model.wheel_names]
+        self._joint_pub = self.create_publisher(JointState, 'body/joint_states', BODY_QOS)
+        self._accel_pub = self.create_publisher(AccelStamped, 'body/accel', BODY_QOS)
+        self._odom_pub = self.create_publisher(Odometry, 'odom', BODY_QOS)
+        self._footprint_pub = self.create_publisher(PointCloud2, 'contact/footprint', BODY_QOS)
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', BODY_QOS)
+        self._footprint = FootprintCloud(
+            build_footprint(values), self.model.n_wheels, values['footprint.points'],
+            values['footprint.points'], values['road_frame'], self.track_y)
+
+        self._road: RoadProfile | None = None
+        self._last_stamp = Time()
+        self._assembler = RoadAssembler()
+        self._stepper: Stepper | None = None
+        self._out = None
+        self._contact_prev = None
+        self._stopped = False
+        self._lift_offs = [0] * self.model.n_wheels
+        self._rejected_roads = 0
+        self._diag_last = (time.monotonic(), None, 0)
+        self.create_subscription(PointCloud2, 'road/profile', self._on_road_cloud, ROAD_QOS)
+        self.create_subscription(DiagnosticStatus, 'road/info', self._on_road_info, ROAD_QOS)
+        self._params.activate(self._apply)
+        self.create_timer(1.0 / values['publish_rate'], self._on_tick)
+        self.create_timer(1.0, self._publish_diagnostics, clock=rclpy.clock.Clock(
+            clock_type=rclpy.clock.ClockType.STEADY_TIME))
+        self.get_logger().info(
+            f'{self.model.kind} vehicle, wheels {", ".join(self.model.wheel_names)}, '
+            f'static loads {", ".join(f"{f:.1f}" for f in self.model.static_loads)} N, '
+            f'dt {self.dt:g} s, speed {self._runtime.speed:g} m/s; waiting for road/profile')
+
+    # -- parameters ------------------------------------------------------------------------
+    def _apply(self, runtime) -> None:
+        self._runtime = runtime
+        if self._stepper is not None and self._stepper.speed != runtime.speed:
+            self._stepper.set_speed(runtime.speed)
+
+    # -- road ------------------------------------------------------------------------------
+    def _on_road_cloud(self, msg: PointCloud2) -> None:
+        self._on_road_part(self._assembler.add_cloud, msg, 'road/profile')
+
+    def _on_road_info(self, msg: DiagnosticStatus) -> None:
+        self._on_road_part(self._assembler.add_info, msg, 'road/info')
+
+    def _on_road_part(self, add, msg, topic: str) -> None:
+        # A subscriber's data never kills the node: any defect is logged and the message ignored,
+        # the previous road stays in use.
+        try:
+            complete = add(msg)
+            if complete is None:
+                return
+            road = RoadProfile.from_samples(complete.x, complete.z)
+        except ValueError as exc:
+            self._rejected_roads += 1
+            self.get_logger().warning(f'{topic} message ignored: {exc}')
+            return
+        self._use_road(road)
+
+    def _use_road(self, road: RoadProfile) -> None:
+        first = self._road is None
+        self._road = road
+        if first:
+            self._stepper = Stepper(self.model, road, self._runtime.speed, self.dt, self.start_x)
+            self._out = self._stepper.outputs()
+            self._contact_prev = self._out.contact.copy()
+            self._scheduler.restart()
+        else:
+            self._stepper.set_road(road)
+            self._stopped = False
+        self.get_logger().info(
+            f'road {"received" if first else "replaced"}: {road.x_start:.2f} .. {road.x_end:.2f} m,'
+            f' {road.z.size} samples')
+
+    # -- integration -----------------------------------------------------------------------
+    def _on_tick(self) -> None:
+        stepper = self._stepper
+        if stepper is None or self._stopped:
+            return
+        now_ns = self.get_clock().now().nanoseconds
+        plan = self._scheduler.plan(now_ns)
+        if plan.kind is TickKind.START or plan.kind is TickKind.RESET:
+            if plan.kind is TickKind.RESET:
+                self.get_logger().warning(
+                    'clock jumped backwards: vehicle reset to rest at start_x')
+            stepper.reset(front_x=self.start_x)
+            self._publish_loads(self._scheduler.origin_ns)
+            self._publish_body(self._scheduler.origin_ns)
+            return
+        if plan.kind is TickKind.SKIP:
+            self.get_logger().warning(
+                f'{plan.skipped} steps ({plan.skipped * self.dt:.3f} s) skipped: the model fell '
+                'behind the clock by more than max_lag')
+        if plan.steps == 0:
+            return
+        t_ns = self._scheduler.sim_time_ns - plan.steps * self._scheduler.dt_ns
+        for _ in range(plan.steps):
+            stepper.step()
+            t_ns += self._scheduler.dt_ns
+            self._publish_loads(t_ns)
+            if self._end_of_road():
+                break
+        self._publish_body(t_ns)
+
+    def _end_of_road(self) -> bool:
+        road, stepper = self._road, self._stepper
+        if stepper.front_x() <= road.x_end:
+            return False
+        if self._runtime.end_of_road == 'wrap':
+            base = -float(self.model.wheel_offsets[-1])
+            stepper.relocate(road.x_start + base + (stepper.front_x() - road.x_end))
+            self.get_logger().info('end of road: wrapped to its start')
+            return False
+        self._stopped = True
+        self.get_logger().warning('end of road reached: vehicle stopped (end_of_road=stop)')
+        return True
+
+    def _publish_loads(self, t_ns: int) -> None:
+        out = self._stepper.outputs(self._out)
+        stamp = _stamp(t_ns)
+        self._msgs.fill(out, stamp)
+        for j, pub in enumerate(self._wrench_pubs):
+            pub.publish(self._msgs.wrenches[j])
+            self._point_pubs[j].publish(self._msgs.points[j])
+            if self._contact_prev[j] and not out.contact[j]:
+                self._lift_offs[j] += 1
+            self._contact_prev[j] = out.contact[j]
+        self._last_stamp = stamp
+
+    def _publish_body(self, t_ns: int) -> None:
+        self._joint_pub.publish(self._msgs.joint_state)
+        self._accel_pub.publish(self._msgs.accel)
+        self._odom_pub.publish(self._msgs.odom)
+        if self._runtime.footprint_enabled:
+            self._footprint_pub.publish(self._footprint.fill(self._out, self._last_stamp))
+
+    # -- diagnostics -----------------------------------------------------------------------
+    def _publish_diagnostics(self) -> None:
+        now = time.monotonic()
+        last_wall, last_sim, last_steps = self._diag_last
+        sim = self._scheduler.sim_time_ns
+        steps = self._scheduler.steps_done
+        wall = now - last_wall
+        rtf = ((sim - last_sim) * 1e-9 / wall) if (sim is not None and last_sim is not None
+                                                    and wall > 0) else 0.0
+        rate = max(steps - last_steps, 0) / wall if wall > 0 else 0.0
+        self._diag_last = (now, sim, steps)
+        status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: vehicle',
+                                  hardware_id=self.model.kind)
+        if self._stepper is None:
+            status.level, status.message = DiagnosticStatus.WARN, 'waiting for road/profile'
+            left = float('nan')
+        else:
+            left = self._road.x_end - self._stepper.front_x()
+            if self._stopped:
+                status.level, status.message = DiagnosticStatus.WARN, 'stopped at end of road'
+            elif self._scheduler.skipped_steps:
+                status.level, status.message = DiagnosticStatus.WARN, 'steps skipped (stall)'
+            else:
+                status.level, status.message = DiagnosticStatus.OK, 'running'
+        ticks = max(self._scheduler.ticks, 1)
+        values = {
+            'real_time_factor': f'{rtf:.4f}',
+            'step_rate_hz': f'{rate:.1f}',
+            'steps': str(steps),
+            'late_ticks': str(self._scheduler.late_ticks),
+            'late_tick_fraction': f'{self._scheduler.late_ticks / ticks:.6f}',
+            'skipped_steps': str(self._scheduler.skipped_steps),
+            'clock_resets': str(self._scheduler.resets),
+            'lift_off_events': str(sum(self._lift_offs)),
+            'road_left_m': f'{left:.3f}',
+            'road_left_s': f'{left / self._runtime.speed:.3f}' if self._runtime.speed > 0
+            else 'inf',
+            'rejected_road_messages': str(self._rejected_roads),
+        }
+        for j, wheel in enumerate(self.model.wheel_names):
+            values[f'lift_offs_{wheel}'] = str(self._lift_offs[j])
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._diag_pub.publish(msg)
+
+
+def main(args=None) -> None:
+    """Entry point of ``ros2 run vload_ros vehicle_node``."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = VehicleNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

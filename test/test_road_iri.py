@@ -24,7 +24,7 @@ def suspension_slope_gain(wavelength):
 
 
 def moving_average_gain(wavelength, dx, base=0.25):
-    k = max(1, round(base / dx))
+    k = max(1, math.floor(base / dx + 0.5))  # ASTM nint
     return abs(math.sin(math.pi * k * dx / wavelength) / (k * math.sin(math.pi * dx / wavelength)))
 
 

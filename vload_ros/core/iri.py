@@ -15,8 +15,9 @@ exact Hermite-cubic input hold then coincides with the road's own Hermite interp
 result is the exact continuous-time response to the interpolated profile.
 
 References: ASTM E1926-08 (2015), Standard Practice for Computing International Roughness Index of
-Roads from Longitudinal Profile Measurements; Sayers, Gillespie, Queiroz (1986), World Bank
-Technical Paper 46; Sayers (1995), Transportation Research Record 1501.
+Roads from Longitudinal Profile Measurements; Sayers, Gillespie, Paterson (1986), World Bank
+Technical Paper 46; Sayers (1995), On the calculation of International Roughness Index from
+longitudinal road profile, Transportation Research Record 1501.
 """
 
 from __future__ import annotations
@@ -74,14 +75,15 @@ def _as_profile(road, x_start, x_end, dx) -> _road.RoadProfile:
 
 
 def _smooth(prof: _road.RoadProfile, base: float) -> _road.RoadProfile:
-    """ASTM E1926 moving average over k = max(1, round(base / dx)) samples, valid part only.
+    """ASTM E1926 moving average over k = max(1, nint(base / dx)) samples, valid part only.
 
     Padding the ends (as the road's own moving_average does) would bend a constant-slope profile
     near its ends and excite the car; ASTM E1926 shortens the profile by k - 1 samples instead.
     """
     if not (math.isfinite(float(base)) and float(base) > 0.0):
         raise ValueError(f'iri smoothing must be > 0 m or None, got {base!r}')
-    k = max(1, int(round(float(base) / prof.dx)))
+    # ASTM's nint rounds halves up (Python's round would take 0.25 / 0.1 = 2.5 to 2).
+    k = max(1, int(math.floor(float(base) / prof.dx + 0.5)))
     if k == 1:
         return prof
     if prof.n - k + 1 < 2:
@@ -104,7 +106,7 @@ def iri(road: _road.Road, x_start: float | None = None, x_end: float | None = No
     :param x_end: last chainage, m
     :param dx: resampling spacing, m (None: the profile's own)
     :param smoothing: moving-average base length, m (ASTM E1926: 0.25; None or 0 disables); a
-        spacing of 0.25 m or more gets no smoothing (the window rounds to one sample)
+        spacing above 1/6 m gets no smoothing (the window rounds to one sample)
     :param speed: m/s; the IRI is defined at 80 km/h, other speeds give a "speed-dependent" index
     """
     from vload_ros.core.batch import simulate_chunks

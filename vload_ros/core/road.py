@@ -969,13 +969,13 @@ def write_csv(road: Road, path: str | os.PathLike, x0: float | None = None,
 def moving_average(profile: RoadProfile, length: float) -> RoadProfile:
     """Return the moving average of ``profile`` over ``length`` (m), rounded to whole samples.
 
-    The window holds k = max(1, round(length / dx)) samples (centred; ends padded with the end
-    values, as the road holds them).
+    The window holds k = max(1, nint(length / dx)) samples, halves rounded up; it is centred and
+    the ends are padded with the end values, as the road holds them.
     """
     if not isinstance(profile, RoadProfile):
         raise ValueError('moving_average needs a RoadProfile (sample analytic roads first)')
     length = _positive('moving average length', length, 'm')
-    k = max(1, int(round(length / profile.dx)))
+    k = max(1, int(math.floor(length / profile.dx + 0.5)))
     if k == 1:
         return profile
     zs = uniform_filter1d(profile.z, size=k, mode='nearest')

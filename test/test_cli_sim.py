@@ -44,14 +44,16 @@ def test_npz_has_every_column(tmp_path, capsys):
 
 
 def test_summary_without_out(capsys):
-    code, out, _ = run(capsys, '--model', 'static', '--speed', '15', '--duration', '1')
+    code, out, _ = run(capsys, '--model', 'static', '--speed', '15', '--duration', '15')
     assert code == 0
     lines = out.splitlines()
-    assert lines[1].split() == ['wheel', 'mean_N', 'std_N', 'DLC', 'min_N', 'max_N', 'lift_offs']
+    assert lines[1].split() == ['wheel', 'samples', 'mean_N', 'std_N', 'DLC', 'min_N', 'max_N',
+                                'lift_offs']
     front = lines[2].split()
     static = build_model('static').static_loads
-    assert front[0] == 'front' and float(front[1]) == pytest.approx(static[0], abs=0.01)
-    assert float(front[2]) == 0.0 and front[-1] == '0'
+    assert front[0] == 'front' and front[1] == '15001'
+    assert float(front[2]) == pytest.approx(static[0], abs=0.01)
+    assert float(front[3]) == 0.0 and front[-1] == '0'
 
 
 def test_summary_counts_lift_offs(capsys):
@@ -59,7 +61,7 @@ def test_summary_counts_lift_offs(capsys):
                        '--speed', '20', '--duration', '2')
     assert code == 0
     row = out.splitlines()[2].split()
-    assert int(row[-1]) > 0 and float(row[4]) == 0.0
+    assert int(row[-1]) > 0 and float(row[5]) == 0.0
 
 
 @pytest.mark.parametrize('argv, needle', [

@@ -7,43 +7,25 @@ from ros_helpers import import_rclpy, spin_until
 rclpy = import_rclpy()
 
 from builtin_interfaces.msg import Time  # noqa: E402
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from geometry_msgs.msg import PointStamped, WrenchStamped  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
-from sensor_msgs.msg import JointState, PointCloud2  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
 
 from vload_ros.core.batch import simulate  # noqa: E402
 from vload_ros.core.models import build_model  # noqa: E402
 from vload_ros.core.road import RoadProfile, iso8608  # noqa: E402
 from vload_ros.core.simulate import Stepper  # noqa: E402
 from vload_ros.core.vehicles import vehicle_params  # noqa: E402
-from vload_ros.ros.conversions import profile_to_pointcloud2, road_info_msg  # noqa: E402
 from vload_ros.vehicle_node import VehicleNode  # noqa: E402
 
-LATCHED = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+from _road_source import RoadSource  # noqa: E402
+
 RELIABLE = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
 MS = 1_000_000
-
-
-class RoadSource:
-    """Test publisher of road/profile + road/info (latched), like roughness_node."""
-
-    def __init__(self, node, namespace=''):
-        self.node = node
-        self.cloud_pub = node.create_publisher(PointCloud2, f'{namespace}road/profile', LATCHED)
-        self.info_pub = node.create_publisher(DiagnosticStatus, f'{namespace}road/info', LATCHED)
-
-    def publish(self, profile, stamp_ns, max_points=5000):
-        stamp = Time(sec=stamp_ns // 10 ** 9, nanosec=stamp_ns % 10 ** 9)
-        chunks = profile_to_pointcloud2(profile.x, 0.0, profile.z, 'road', stamp, max_points)
-        for c in chunks:
-            self.cloud_pub.publish(c)
-        self.info_pub.publish(road_info_msg(stamp, 'road', len(chunks), profile.z.size,
-                                            profile.x[0], profile.x[-1]))
 
 
 class Recorder:

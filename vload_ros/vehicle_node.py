@@ -12,6 +12,7 @@ A timer on the node clock advances the model from its last simulated time to now
 """
 from __future__ import annotations
 
+import sys
 import time
 
 import rclpy
@@ -19,6 +20,7 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped, PointStamped, WrenchStamped
 from nav_msgs.msg import Odometry
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -258,20 +260,26 @@ class VehicleNode(Node):
         self._diag_pub.publish(msg)
 
 
-def main(args=None) -> None:
-    """Entry point of ``ros2 run vload_ros vehicle_node``."""
+def main(args=None) -> int:
+    """Entry point of ``ros2 run vload_ros vehicle_node``; returns the exit code."""
     rclpy.init(args=args)
     node = None
+    code = 0
     try:
         node = VehicleNode()
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except (ValueError, InvalidParameterValueException) as exc:
+        # Invalid start-up parameters: one clear line instead of a traceback.
+        rclpy.logging.get_logger('vehicle_node').fatal(f'cannot start: {exc}')
+        code = 1
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+    return code
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.models import build_model
+from ..core.stats import TABLE_HEADER, RunningLoadStats, format_row
 from ..core.batch import output_columns, simulate_chunks
 from ..core.vehicles import MODEL_KINDS, vehicle_params
 
@@ -146,56 +147,27 @@ def _run(args: argparse.Namespace) -> int:
 
 
 class _Summary:
-    """Per-wheel running statistics of F: mean, std, DLC, min, max, lift-offs."""
+    """Per-wheel statistics of F (core RunningLoadStats) and the chainage range travelled."""
 
     def __init__(self, model) -> None:
         self.model = model
-        w = model.n_wheels
-        self.n = 0
-        self.s1 = np.zeros(w)
-        self.s2 = np.zeros(w)
-        self.fmin = np.full(w, np.inf)
-        self.fmax = np.full(w, -np.inf)
-        self.lift_offs = np.zeros(w, dtype=int)
-        self.last_contact = np.ones(w, dtype=np.int8)
+        self.stats = RunningLoadStats(model.n_wheels, shift=model.static_loads)
         self.x_min = np.inf
         self.x_max = -np.inf
 
     def add(self, chunk) -> None:
-        self.n += len(chunk['t'])
         for j, wheel in enumerate(self.model.wheel_names):
-            f = chunk[f'F_{wheel}']
-            # Shifted sums keep the variance accurate when std << mean (flat roads).
-            d = f - self.model.static_loads[j]
-            self.s1[j] += d.sum()
-            self.s2[j] += (d * d).sum()
-            self.fmin[j] = min(self.fmin[j], f.min())
-            self.fmax[j] = max(self.fmax[j], f.max())
-            c = np.concatenate([[self.last_contact[j]], chunk[f'contact_{wheel}']])
-            self.lift_offs[j] += int(np.count_nonzero((c[:-1] == 1) & (c[1:] == 0)))
-            self.last_contact[j] = c[-1]
+            self.stats.add(j, chunk[f'F_{wheel}'], chunk[f'contact_{wheel}'])
             x = chunk[f'x_{wheel}']
             self.x_min = min(self.x_min, x.min())
             self.x_max = max(self.x_max, x.max())
 
-    def rows(self):
-        for j, wheel in enumerate(self.model.wheel_names):
-            mean_d = self.s1[j] / self.n
-            var = max(self.s2[j] / self.n - mean_d ** 2, 0.0)
-            mean = self.model.static_loads[j] + mean_d
-            std = math.sqrt(var)
-            yield wheel, mean, std, std / mean if mean > 0 else math.nan, self.fmin[j], \
-                self.fmax[j], int(self.lift_offs[j])
-
     def print(self, args) -> None:
         print(f'{self.model.kind} vehicle={args.vehicle or "default"} road={args.road} '
-              f'speed={args.speed:g} m/s duration={args.duration:g} s dt={args.dt:g} s '
-              f'samples={self.n}')
-        print(f'{"wheel":>8} {"mean_N":>12} {"std_N":>11} {"DLC":>8} {"min_N":>12} '
-              f'{"max_N":>12} {"lift_offs":>9}')
-        for wheel, mean, std, dlc, fmin, fmax, lifts in self.rows():
-            print(f'{wheel:>8} {mean:12.2f} {std:11.3f} {dlc:8.5f} {fmin:12.2f} {fmax:12.2f} '
-                  f'{lifts:9d}')
+              f'speed={args.speed:g} m/s duration={args.duration:g} s dt={args.dt:g} s')
+        print(TABLE_HEADER)
+        for j, wheel in enumerate(self.model.wheel_names):
+            print(format_row(wheel, self.stats.summary(j)))
 
 
 def _warn_off_road(road, stats: _Summary) -> None:

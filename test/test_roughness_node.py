@@ -1,0 +1,313 @@
+"""roughness_node, launch-free: in-process nodes with their own Context, spun by an executor.
+
+Covers: a subscriber created after the node still gets the whole (chunked) road; the decoded
+profile equals the road core's output for the same parameters; a parameter change publishes a
+new road with a newer stamp; invalid changes are rejected with a reason and the old road kept;
+descriptors, params file, start-up errors; and the generic parameter table helpers.
+"""
+import os
+
+import numpy as np
+import pytest
+
+from ros_helpers import import_rclpy, spin_until
+
+rclpy = import_rclpy()
+
+from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
+from rcl_interfaces.msg import ParameterType  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from sensor_msgs.msg import PointCloud2  # noqa: E402
+
+from vload_ros import roughness_node as rn  # noqa: E402
+from vload_ros.core import road as core_road  # noqa: E402
+from vload_ros.ros import parameters as P  # noqa: E402
+from vload_ros.ros.conversions import RoadAssembler  # noqa: E402
+
+REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+TIMEOUT_S = 10.0
+# Small roads keep the tests fast; 4001 points in chunks of 1000 exercise the chunking over DDS.
+SMALL = {'length': 200.0, 'dx': 0.05, 'max_points_per_msg': 1000, 'seed': 7}
+
+
+def _overrides(**values):
+    return [Parameter(k, value=v) for k, v in values.items()]
+
+
+class RoadListener:
+    """Late-joining subscriber of road/profile + road/info that assembles complete roads."""
+
+    def __init__(self, make_node, name='road_listener', depth=None):
+        self.node = make_node(name)
+        self.assembler = RoadAssembler()
+        self.roads = []
+        self.errors = []
+        qos = QoSProfile(depth=depth or 1000, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.node.create_subscription(PointCloud2, rn.PROFILE_TOPIC,
+                                      lambda m: self._feed(self.assembler.add_cloud, m), qos)
+        self.node.create_subscription(DiagnosticStatus, rn.INFO_TOPIC,
+                                      lambda m: self._feed(self.assembler.add_info, m), qos)
+
+    def _feed(self, add, msg):
+        try:
+            road = add(msg)
+        except ValueError as exc:
+            self.errors.append(str(exc))
+            return
+        if road is not None:
+            self.roads.append(road)
+
+
+@pytest.fixture
+def node_and_listener(make_node):
+    """A roughness node with SMALL parameters, then (later) a listener."""
+    def factory(**params):
+        values = dict(SMALL, **params)
+        node = make_node(rn.RoughnessNode, parameter_overrides=_overrides(**values))
+        listener = RoadListener(make_node)
+        return node, listener
+    return factory
+
+
+def _core_iso(**params):
+    v = dict(SMALL, **params)
+    return core_road.iso8608(v.get('road_class', 'C'), length=v['length'], dx=v['dx'],
+                             seed=v['seed'], waviness=v.get('waviness', 2.0),
+                             n_min=v.get('n_min', core_road.ISO8608_N_MIN),
+                             n_max=v.get('n_max', core_road.ISO8608_N_MAX), x0=v.get('x0', 0.0))
+
+
+def test_late_subscriber_gets_the_chunked_road_equal_to_the_core(node_and_listener, ros_executor):
+    node, listener = node_and_listener(track_y=1.25, x0=-20.0)
+    assert node.published_roads == 1  # published in the constructor, before the listener existed
+    assert spin_until(ros_executor, lambda: listener.roads, TIMEOUT_S), listener.errors
+    road = listener.roads[-1]
+    ref = _core_iso(x0=-20.0)
+    assert road.info.chunks == 5 and road.info.points == ref.n == 4001
+    assert road.info.frame_id == 'road'
+    np.testing.assert_array_equal(road.x, ref.x)
+    np.testing.assert_array_equal(road.z, ref.z)
+    np.testing.assert_array_equal(road.y, np.full(ref.n, 1.25))
+    assert road.stamp_ns == node.stamp_ns
+    assert road.info.extra['road_class'] == 'C'
+    assert float(road.info.extra['rms_m']) == pytest.approx(np.std(ref.z), rel=1e-12)
+    assert float(road.info.extra['iri_m_per_km']) > 0.0
+    assert not listener.errors
+
+
+def test_publisher_qos_is_reliable_transient_local_deep_enough(make_node):
+    node = make_node(rn.RoughnessNode, parameter_overrides=_overrides(**SMALL))
+    qos = node.profile_pub.qos_profile
+    assert qos.reliability == ReliabilityPolicy.RELIABLE
+    assert qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert qos.depth >= node.config.max_points // node.config.max_points_per_msg
+    assert node.profile_pub.topic_name == '/road/profile'  # relative name, root namespace
+
+
+def test_parameter_change_publishes_newer_road(node_and_listener, ros_executor):
+    node, listener = node_and_listener()
+    assert spin_until(ros_executor, lambda: listener.roads, TIMEOUT_S)
+    first = listener.roads[-1]
+    result = node.set_parameters([Parameter('seed', value=8)])[0]
+    assert result.successful, result.reason
+    assert spin_until(ros_executor, lambda: len(listener.roads) >= 2, TIMEOUT_S), listener.errors
+    second = listener.roads[-1]
+    assert second.stamp_ns > first.stamp_ns
+    np.testing.assert_array_equal(second.z, _core_iso(seed=8).z)
+    assert not np.array_equal(second.z, first.z)
+    # An atomic multi-parameter change is one road.
+    result = node.set_parameters_atomically(_overrides(type='harmonic', amplitude=0.02,
+                                                       wavelength=4.0, dx=0.1))
+    assert result.successful, result.reason
+    assert spin_until(ros_executor, lambda: len(listener.roads) >= 3, TIMEOUT_S)
+    third = listener.roads[-1]
+    assert third.stamp_ns > second.stamp_ns and node.published_roads == 3
+    ref = core_road.sample(core_road.harmonic(0.02, 4.0), 0.0, 0.1, 2001)
+    np.testing.assert_array_equal(third.x, ref.x)
+    np.testing.assert_array_equal(third.z, ref.z)
+
+
+@pytest.mark.parametrize('params, in_reason', [
+    (dict(road_class='Z'), ['road_class', 'A, B, C']),
+    (dict(type='gravel'), ['type', 'iso8608']),
+    (dict(dx=0.5), ['dx', 'n_max', 'cycles/m', ' m']),  # above Nyquist for the ISO band
+    (dict(n_min=3.0), ['n_min', 'cycles/m']),  # n_min >= n_max
+    (dict(dx=20.0), ['dx', 'range']),  # rclpy's own range check
+    (dict(frame_id='map'), ['read-only', 'frame_id']),
+    (dict(length=1.0e5, dx=0.001, n_max=2.0), ['max_points']),
+    (dict(type='csv', file='/nonexistent/profile.csv'), ['file', 'not found']),
+    (dict(waviness=float('nan')), ['waviness']),
+    (dict(seed=1.5), ['Wrong parameter type']),  # rclpy's static typing
+])
+def test_invalid_change_is_rejected_and_old_road_kept(node_and_listener, ros_executor, params,
+                                                      in_reason):
+    node, listener = node_and_listener()
+    assert spin_until(ros_executor, lambda: listener.roads, TIMEOUT_S)
+    before = (node.stamp_ns, node.published_roads, node.config)
+    result = node.set_parameters_atomically(_overrides(**params))
+    assert not result.successful
+    for text in in_reason:
+        assert text in result.reason, result.reason
+    assert (node.stamp_ns, node.published_roads, node.config) == before
+    for name in params:
+        assert node.get_parameter(name).value == getattr(before[2], name)
+    # Nothing new arrives (bounded spin, predicate never true).
+    assert not spin_until(ros_executor, lambda: len(listener.roads) > 1, 0.3)
+    np.testing.assert_array_equal(listener.roads[-1].z, _core_iso().z)
+
+
+@pytest.mark.parametrize('params, road', [
+    (dict(type='flat'), core_road.flat()),
+    (dict(type='harmonic', amplitude=0.005, wavelength=2.5, phase=0.3),
+     core_road.harmonic(0.005, 2.5, 0.3)),
+    (dict(type='bump', height=-0.04, bump_length=0.8, at=12.0), core_road.bump(-0.04, 0.8, 12.0)),
+    (dict(type='step', height=0.03, at=50.0), core_road.step(0.03, 50.0)),
+])
+def test_deterministic_roads_match_the_core(node_and_listener, ros_executor, params, road):
+    node, listener = node_and_listener(**params)
+    assert spin_until(ros_executor, lambda: listener.roads, TIMEOUT_S)
+    ref = core_road.sample(road, 0.0, SMALL['dx'], 4001)
+    np.testing.assert_array_equal(listener.roads[-1].x, ref.x)
+    np.testing.assert_array_equal(listener.roads[-1].z, ref.z)
+    assert listener.roads[-1].info.extra['type'] == params['type']
+
+
+def test_csv_road(node_and_listener, ros_executor, tmp_path):
+    path = tmp_path / 'profile.csv'
+    x = np.arange(0.0, 30.0, 0.1)
+    z = 0.01 * np.sin(x)
+    rows = ''.join(f'{float(a)!r},{float(b)!r}\n' for a, b in zip(x, z))
+    path.write_text('chainage_m,elevation_m\n' + rows)
+    node, listener = node_and_listener(type='csv', file=str(path))
+    assert spin_until(ros_executor, lambda: listener.roads, TIMEOUT_S)
+    ref = core_road.from_csv(path)
+    np.testing.assert_array_equal(listener.roads[-1].z, ref.z)
+    np.testing.assert_allclose(listener.roads[-1].x, x, rtol=0, atol=1e-9)
+
+
+def test_descriptors_carry_units_ranges_choices_read_only(make_node):
+    node = make_node(rn.RoughnessNode, parameter_overrides=_overrides(**SMALL))
+    dx = node.describe_parameter('dx')
+    assert dx.type == ParameterType.PARAMETER_DOUBLE and '[m]' in dx.description
+    assert (dx.floating_point_range[0].from_value, dx.floating_point_range[0].to_value) == \
+        (1e-3, 10.0)
+    cls = node.describe_parameter('road_class')
+    assert 'A, B, C, D, E, F, G, H' in cls.additional_constraints
+    assert 'cycles/m' in node.describe_parameter('n_max').description
+    assert node.describe_parameter('seed').integer_range[0].to_value == 2**31 - 1
+    assert node.describe_parameter('frame_id').read_only
+    assert node.describe_parameter('max_points_per_msg').read_only
+    assert not node.describe_parameter('type').read_only
+    assert all(node.has_parameter(name) for name in rn.PARAMS.names)
+
+
+def test_params_file_and_int_for_float(make_node):
+    path = os.path.join(REPO_ROOT, 'config', 'roughness_node.yaml')
+    node = make_node(rn.RoughnessNode, cli_args=['--ros-args', '--params-file', path,
+                                                 '-p', 'length:=120', '-p', 'road_class:=B'])
+    c = node.config
+    assert (c.type, c.road_class, c.dx, c.frame_id) == ('iso8608', 'B', 0.05, 'road')
+    assert c.length == 120.0 and isinstance(c.length, float)  # -p length:=120 is an integer
+    # ros2 param set ... length 300 sends an INTEGER too.
+    assert node.set_parameters([Parameter('length', value=300)])[0].successful
+    assert node.config.length == 300.0 and node.road.profile.length == pytest.approx(300.0)
+
+
+def test_invalid_startup_parameters_raise(ros_context):
+    with pytest.raises(ValueError, match='file'):
+        rn.RoughnessNode(context=ros_context, parameter_overrides=_overrides(type='csv'))
+    with pytest.raises(ValueError, match='Nyquist'):
+        rn.RoughnessNode(context=ros_context, parameter_overrides=_overrides(dx=1.0))
+
+
+def test_main_exits_nonzero_on_invalid_parameters(monkeypatch):
+    # main() owns the default context: run it only when no other test holds it.
+    code = rn.main(args=['roughness_node', '--ros-args', '-p', 'type:=csv', '-p',
+                         'file:=/nonexistent.csv'])
+    assert code == 1
+    assert not rclpy.ok()
+
+
+def test_summary_line_names_type_class_length_rms_iri(make_node, caplog):
+    node = make_node(rn.RoughnessNode, parameter_overrides=_overrides(**SMALL))
+    text = node.road.summary()
+    for part in ('iso8608 class C', 'length 200 m', 'rms', 'mm', 'IRI', 'm/km'):
+        assert part in text, text
+
+
+# --------------------------------------------------------------------------------------------------
+# generic parameter table helpers (also used by vehicle_node)
+# --------------------------------------------------------------------------------------------------
+
+TABLE = P.ParamTable([
+    P.ParamSpec('gain', 2.0, 'gain', '-', (0.0, 10.0)),
+    P.ParamSpec('lo', 1.0, 'lower bound', 'm', (0.0, 100.0)),
+    P.ParamSpec('hi', 5.0, 'upper bound', 'm', (0.0, 100.0)),
+    P.ParamSpec('mode', 'a', 'mode', '', choices=('a', 'b')),
+    P.ParamSpec('sub.count', 3, 'count', '-', (1, 9), read_only=True),
+    P.ParamSpec('on', True, 'switch'),
+], config_name='DemoConfig')
+
+
+def _build(values):
+    if values['lo'] >= values['hi']:
+        raise ValueError(f"lo ({values['lo']:g} m) must be < hi ({values['hi']:g} m)")
+    return TABLE.config(values)
+
+
+def test_param_table_config_dataclass_is_frozen():
+    cfg = TABLE.config({'gain': 3, 'sub.count': 4})
+    assert type(cfg).__name__ == 'DemoConfig'
+    assert (cfg.gain, cfg.sub_count, cfg.mode) == (3.0, 4, 'a')
+    with pytest.raises(Exception):
+        cfg.gain = 1.0
+    with pytest.raises(ValueError, match=r'gain = 11 is outside \[0, 10\]'):
+        TABLE.config({'gain': 11.0})
+    with pytest.raises(ValueError, match=r"lo = 200 m is outside \[0 m, 100 m\]"):
+        TABLE.config({'lo': 200.0})
+    with pytest.raises(ValueError, match="mode = 'c' is not one of a, b"):
+        TABLE.config({'mode': 'c'})
+    with pytest.raises(ValueError, match='unknown parameter'):
+        TABLE.config({'nope': 1})
+
+
+def test_binding_validates_atomically_and_applies_after_set(make_node):
+    node = make_node('demo', parameter_overrides=_overrides(lo=2.0))
+    binding = P.ParameterBinding(node, TABLE, _build)
+    applied = []
+    binding.activate(applied.append)
+    assert applied[-1].lo == 2.0 and binding.config.lo == 2.0
+    # A combination error names both values with units; nothing changes.
+    r = node.set_parameters_atomically(_overrides(lo=6.0))
+    assert not r.successful and 'lo (6 m) must be < hi (5 m)' in r.reason
+    assert node.get_parameter('lo').value == 2.0 and len(applied) == 1
+    # Atomic: both change together, one apply.
+    r = node.set_parameters_atomically(_overrides(lo=6.0, hi=8.0))
+    assert r.successful and len(applied) == 2 and (applied[-1].lo, applied[-1].hi) == (6.0, 8.0)
+    # Non-table parameters pass through untouched.
+    assert node.set_parameters([Parameter('use_sim_time', value=True)])[0].successful
+    assert len(applied) == 2
+    # read-only and choices
+    assert 'read-only' in node.set_parameters(_overrides(**{'sub.count': 5}))[0].reason
+    assert 'not one of a, b' in node.set_parameters(_overrides(mode='z'))[0].reason
+    assert P.read_all(node, TABLE) == binding.values
+    assert P.values(node, TABLE)['hi'] == 8.0
+
+
+def test_make_on_set_callback_standalone(make_node):
+    node = make_node('demo2')
+    values = P.declare_all(node, TABLE)
+    applied = []
+    cb = P.make_on_set_callback(TABLE, _build, applied.append, initial=values)
+    cb.register(node)
+    assert node.set_parameters([Parameter('gain', value=4)])[0].successful  # int -> float
+    assert applied[-1].gain == 4.0 and isinstance(node.get_parameter('gain').value, float)
+    assert cb.values['gain'] == 4.0
+
+
+def test_declare_all_rejects_invalid_override(make_node):
+    node = make_node('demo3', parameter_overrides=_overrides(mode='x'))
+    with pytest.raises(ValueError, match="mode = 'x'"):
+        P.declare_all(node, TABLE)

@@ -72,7 +72,8 @@ def main() -> int:
     rng = np.random.default_rng(0)
     xs = rng.uniform(0.0, length, 1_000_000)
     t_vec, _ = best_of(lambda: prof.elevation(xs), args.repeat)
-    print(f'elevation, 1e6 random chainages: {t_vec * 1e3:.1f} ms ({t_vec * 1e6 / xs.size:.3f} us/point)')
+    print(f'elevation, 1e6 random chainages: {t_vec * 1e3:.1f} ms '
+          f'({t_vec * 1e6 / xs.size:.3f} us/point)')
     pts = [float(v) for v in xs[:20000]]
     t0 = time.perf_counter()
     for v in pts:

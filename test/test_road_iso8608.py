@@ -32,7 +32,8 @@ def _octave_deviation_db(profile, params, nperseg):
 def test_class_centres_are_geometric_means_not_upper_bounds():
     # ISO 8608 Table: Gd(n0) of class A is 16e-6 m^3 (bounds 8..32), each class x4 (same w).
     assert R.ISO8608_GD0['A'] == 16e-6
-    assert [R.ISO8608_GD0[c] / R.ISO8608_GD0['A'] for c in 'ABCDEFGH'] == [4 ** k for k in range(8)]
+    ratios = [R.ISO8608_GD0[c] / R.ISO8608_GD0['A'] for c in 'ABCDEFGH']
+    assert ratios == [4 ** k for k in range(8)]
     assert R.iso8608_class_of(256e-6) == 'C' and R.iso8608_class_of(511e-6) == 'C'
     assert R.iso8608_class_of(513e-6) == 'D' and R.iso8608_class_of(1e-6) == 'A'
 

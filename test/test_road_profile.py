@@ -12,7 +12,7 @@ def _profile(f, x0=0.0, dx=0.1, n=101):
     return R.RoadProfile(x0, dx, f(x))
 
 
-# -- RoadProfile ------------------------------------------------------------------------------------
+# -- RoadProfile ----------------------------------------------------------------------------------
 
 def test_profile_passes_through_every_sample_and_uses_gradient_slopes():
     rng = np.random.default_rng(3)
@@ -119,7 +119,7 @@ def test_from_samples_checks_uniform_spacing():
         R.RoadProfile.from_samples(np.r_[0.0, 0.2, 0.1, 0.3], np.zeros(4))
 
 
-# -- analytic roads ---------------------------------------------------------------------------------
+# -- analytic roads -------------------------------------------------------------------------------
 
 def test_harmonic_is_exact():
     h = R.HarmonicRoad(0.003, 2.5, 0.4)
@@ -165,7 +165,7 @@ def test_bump_pothole_step_ramp():
         R.ramp(0.1, 0.0)
 
 
-# -- superposition and sampling ---------------------------------------------------------------------
+# -- superposition and sampling -------------------------------------------------------------------
 
 def test_superposition_is_the_exact_sum_and_keeps_harmonics_analytic():
     grid = R.iso8608('C', length=200.0, dx=0.05, seed=4)
@@ -200,7 +200,7 @@ def test_sample_and_to_profile():
     assert (a.n, a.x_end) == (21, 10.0)
 
 
-# -- tyre enveloping --------------------------------------------------------------------------------
+# -- tyre enveloping ------------------------------------------------------------------------------
 
 @pytest.mark.parametrize('footprint', [0.2, 0.6, 1.0])
 def test_sinc2_envelope_attenuates_a_sinusoid_by_the_triangle(footprint):
@@ -220,7 +220,8 @@ def test_moving_average_envelope_and_validation():
     p = R.sample(R.harmonic(1.0, wavelength), 0.0, 0.01, 5001)
     e = R.envelope(p, length, kind='average')
     k = round(length / 0.01)
-    gain = abs(math.sin(math.pi * k * 0.01 / wavelength) / (k * math.sin(math.pi * 0.01 / wavelength)))
+    gain = abs(math.sin(math.pi * k * 0.01 / wavelength)
+               / (k * math.sin(math.pi * 0.01 / wavelength)))
     assert np.max(np.abs(e.z[1000:4000])) == pytest.approx(gain, rel=1e-3)
     with pytest.raises(ValueError, match='kind'):
         R.envelope(p, 0.2, kind='gauss')

@@ -8,7 +8,7 @@ from vload_ros.core import road as R
 from vload_ros.core.roadspec import parse_road_spec
 
 
-# -- spec -------------------------------------------------------------------------------------------
+# -- spec -----------------------------------------------------------------------------------------
 
 def test_simple_types():
     assert isinstance(parse_road_spec('flat'), R.FlatRoad)
@@ -94,7 +94,7 @@ def test_omega_with_a_bad_speed():
         parse_road_spec(None)
 
 
-# -- CSV --------------------------------------------------------------------------------------------
+# -- CSV ------------------------------------------------------------------------------------------
 
 def _write(tmp_path, text, name='p.csv'):
     f = tmp_path / name

@@ -35,8 +35,8 @@ class _Parser(argparse.ArgumentParser):
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog='vload-road', description=__doc__.split('\n\n')[0],
                 formatter_class=argparse.RawDescriptionHelpFormatter,
-                epilog='spec: TYPE[:key=value,...][+TYPE...], types flat, harmonic, iso8608, bump, '
-                       'step, ramp, csv (see docs/road.md)')
+                epilog='spec: TYPE[:key=value,...][+TYPE...], types flat, harmonic, iso8608, '
+                       'bump, step, ramp, csv (see docs/road.md)')
     p.add_argument('spec', help='road spec, e.g. iso8608:class=C,seed=1')
     p.add_argument('--length', type=float, default=DEFAULT_LENGTH,
                    help=f'length of generated/sampled roads, m (default {DEFAULT_LENGTH:g})')
@@ -66,8 +66,8 @@ def _iso_parts(road) -> list:
 def welch_psd(profile: _road.RoadProfile) -> tuple[np.ndarray, np.ndarray]:
     """Return (n cycles/m, one-sided PSD m^3) of the profile by Welch (Hann, 50 % overlap).
 
-    Segments are about 10 / n_min (900 m) long to resolve the lowest ISO 8608 band, but at most half
-    the profile so that at least 3 segments are averaged.
+    Segments are about 10 / n_min (900 m) long to resolve the lowest ISO 8608 band, but at most
+    half the profile so that at least 3 segments are averaged.
     """
     from scipy.signal import welch
     n = profile.n
@@ -80,10 +80,11 @@ def welch_psd(profile: _road.RoadProfile) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _band_average(f: np.ndarray, pxx: np.ndarray, per_octave: int):
-    """Average a PSD over fractional-octave bands; return (band centres, averages), non-empty only."""
+    """Average a PSD over 1/per_octave-octave bands; return the non-empty (centres, averages)."""
     if f.size == 0:
         return f, pxx
-    edges = f[0] * 2.0 ** (np.arange(0, int(per_octave * math.log2(f[-1] / f[0])) + 2) / per_octave)
+    count = int(per_octave * math.log2(f[-1] / f[0])) + 2
+    edges = f[0] * 2.0 ** (np.arange(count) / per_octave)
     idx = np.searchsorted(edges, f, side='right') - 1
     cnt = np.bincount(idx, minlength=edges.size)
     tot = np.bincount(idx, weights=pxx, minlength=edges.size)
@@ -149,8 +150,8 @@ def _run(args) -> int:
     iso = _iso_parts(road)
     z = profile.z
     print(f'road: {args.spec.strip()}')
-    print(f'chainage: {profile.x_start:.6g} .. {profile.x_end:.6g} m  (length {profile.length:.6g} '
-          f'm, dx {profile.dx:.6g} m, {profile.n} samples)')
+    print(f'chainage: {profile.x_start:.6g} .. {profile.x_end:.6g} m  '
+          f'(length {profile.length:.6g} m, dx {profile.dx:.6g} m, {profile.n} samples)')
     print(f'elevation: rms {1e3 * float(np.std(z)):.4g} mm about the mean, min '
           f'{1e3 * float(z.min()):.4g} mm, max {1e3 * float(z.max()):.4g} mm')
     for params in iso:

@@ -1,9 +1,9 @@
 """Road profiles: the elevation z(x) (m) a vehicle drives over, and their generators.
 
-Every road implements the :class:`Road` protocol: ``elevation(x)`` (m) and ``slope(x)`` (dz/dx, -) at
-any chainage x (m), vectorized, float64.  A Python ``float``/``int`` argument takes a fast path that
-returns a ``float`` (a node evaluates two wheels a thousand times per second); any array-like argument
-returns an ``np.ndarray`` of the same shape.
+Every road implements the :class:`Road` protocol: ``elevation(x)`` (m) and ``slope(x)``
+(dz/dx, -) at any chainage x (m), vectorized, float64.  A Python ``float``/``int`` argument takes a
+fast path that returns a ``float`` (a node evaluates two wheels a thousand times per second); any
+array-like argument returns an ``np.ndarray`` of the same shape.
 
 Roads:
 
@@ -12,9 +12,10 @@ Roads:
   :class:`RampRoad`: analytic (exact elevation and slope, defined on the whole real line).
 * :class:`SuperposedRoad`: the sum of roads, evaluated part by part so analytic parts stay exact.
 
-Generators: :func:`iso8608` (random road of an ISO 8608:2016 class), :func:`harmonic`, :func:`bump`,
-:func:`step`, :func:`ramp`, :func:`flat`, :func:`from_csv` (measured profile), and the tyre enveloping
-filters :func:`envelope` / :func:`moving_average`.  See docs/road.md for the method and references.
+Generators: :func:`iso8608` (random road of an ISO 8608:2016 class), :func:`harmonic`,
+:func:`bump`, :func:`step`, :func:`ramp`, :func:`flat`, :func:`from_csv` (measured profile), and
+the tyre enveloping filters :func:`envelope` / :func:`moving_average`.  See docs/road.md for the
+method and references.
 """
 
 from __future__ import annotations
@@ -76,7 +77,8 @@ class Road(Protocol):
 def _is_scalar(x) -> bool:
     # bool is an int subclass but never a chainage: let it take the array path (and fail there).
     return (type(x) is float or type(x) is int) or (
-        isinstance(x, (float, int, np.floating, np.integer)) and not isinstance(x, (bool, np.bool_)))
+        isinstance(x, (float, int, np.floating, np.integer))
+        and not isinstance(x, (bool, np.bool_)))
 
 
 def _finite(name: str, value, unit: str) -> float:
@@ -96,9 +98,9 @@ def _positive(name: str, value, unit: str) -> float:
     return v
 
 
-# --------------------------------------------------------------------------------------------------
+# -------------------------------------------------------------------------------------------------
 # Gridded profile
-# --------------------------------------------------------------------------------------------------
+# -------------------------------------------------------------------------------------------------
 
 
 def _node_slopes(z: np.ndarray) -> np.ndarray:
@@ -180,7 +182,7 @@ class RoadProfile:
                              f'{d.max():g} m); resample it first (see from_csv)')
         return cls(float(xa[0]), float(dx), za)
 
-    # read-only attributes -------------------------------------------------------------------------
+    # read-only attributes ------------------------------------------------------------------------
     @property
     def x0(self) -> float:
         """Chainage of the first sample, m."""
@@ -234,7 +236,7 @@ class RoadProfile:
         """Return a short description (no samples)."""
         return f'RoadProfile(x0={self._x0!r}, dx={self._dx!r}, n={self._n})'
 
-    # evaluation -----------------------------------------------------------------------------------
+    # evaluation ----------------------------------------------------------------------------------
     def _locate(self, x: np.ndarray):
         u = (x - self._x0) * self._inv_dx
         # Beyond the last sample the scalar path returns z[-1] itself, not the cubic at t = 1
@@ -306,7 +308,7 @@ class RoadProfile:
         return out
 
     def slope(self, x: ArrayLike) -> np.ndarray:
-        """Return the slope dz/dx (-) at chainage x (m), 0 outside the grid; a float for scalar x."""
+        """Return the slope dz/dx (-) at chainage x (m), 0 off the grid; a float for scalar x."""
         if _is_scalar(x):
             return self._slope1(x)
         xa = np.array(x, dtype=np.float64)
@@ -328,9 +330,9 @@ class RoadProfile:
         return s
 
 
-# --------------------------------------------------------------------------------------------------
+# -------------------------------------------------------------------------------------------------
 # Analytic roads
-# --------------------------------------------------------------------------------------------------
+# -------------------------------------------------------------------------------------------------
 
 
 class _Analytic:
@@ -640,9 +642,9 @@ def to_profile(road: Road, x0: float = 0.0, length: float = 1000.0,
     return sample(road, x0, dx, n)
 
 
-# --------------------------------------------------------------------------------------------------
+# -------------------------------------------------------------------------------------------------
 # Simple generators
-# --------------------------------------------------------------------------------------------------
+# -------------------------------------------------------------------------------------------------
 
 
 def flat() -> FlatRoad:
@@ -656,7 +658,7 @@ def harmonic(amplitude: float, wavelength: float, phase: float = 0.0) -> Harmoni
 
 
 def bump(height: float, length: float, at: float = 0.0) -> BumpRoad:
-    """Return a cosine bump (pothole if height < 0, m) of base length (m) starting at ``at`` (m)."""
+    """Return a cosine bump of height (m, < 0: pothole) and base length (m) from ``at`` (m)."""
     return BumpRoad(height, length, at)
 
 
@@ -670,9 +672,9 @@ def ramp(height: float, length: float, at: float = 0.0) -> RampRoad:
     return RampRoad(height, length, at)
 
 
-# --------------------------------------------------------------------------------------------------
+# -------------------------------------------------------------------------------------------------
 # ISO 8608 random road
-# --------------------------------------------------------------------------------------------------
+# -------------------------------------------------------------------------------------------------
 
 
 def iso8608_psd(n: ArrayLike, gd0: float, waviness: float = 2.0, n_min: float = 0.0,
@@ -867,17 +869,17 @@ def iso8608_class_of(gd0: float) -> str:
     return 'H'
 
 
-# --------------------------------------------------------------------------------------------------
+# -------------------------------------------------------------------------------------------------
 # Measured profile (CSV)
-# --------------------------------------------------------------------------------------------------
+# -------------------------------------------------------------------------------------------------
 
 
 def read_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
     """Read and validate a measured profile: (chainage m, elevation m) columns.
 
-    Separators: comma, semicolon, tab or spaces; an optional non-numeric header line; lines starting
-    with '#' and blank lines are skipped.  Requires finite values, strictly increasing chainage and
-    at least 4 points; raises ValueError naming the file, line and unit otherwise.
+    Separators: comma, semicolon, tab or spaces; an optional non-numeric header line; lines
+    starting with '#' and blank lines are skipped.  Requires finite values, strictly increasing
+    chainage and at least 4 points; raises ValueError naming the file, line and unit otherwise.
     """
     name = os.fspath(path)
     try:
@@ -926,8 +928,8 @@ def from_csv(path: str | os.PathLike, dx: float | None = None) -> RoadProfile:
     """Load a measured profile and resample it to a uniform grid.
 
     Uniformly spaced data (rel. tol 1e-6) with ``dx`` None is used as is.  Otherwise the profile is
-    linearly interpolated (no overshoot on measured noise) onto x[0] + k dx, k = 0 .. while <= x[-1],
-    with ``dx`` (m) defaulting to the median spacing.
+    linearly interpolated (no overshoot on measured noise) onto x[0] + k dx up to x[-1], with
+    ``dx`` (m) defaulting to the median spacing.
     """
     x, z = read_csv(path)
     d = np.diff(x)
@@ -949,7 +951,7 @@ def from_csv(path: str | os.PathLike, dx: float | None = None) -> RoadProfile:
 
 def write_csv(road: Road, path: str | os.PathLike, x0: float | None = None,
               dx: float | None = None, n: int | None = None) -> None:
-    """Write ``chainage_m,elevation_m`` rows; a RoadProfile is written on its own grid by default."""
+    """Write ``chainage_m,elevation_m`` rows; a RoadProfile is written on its own grid."""
     if isinstance(road, RoadProfile) and x0 is None and dx is None and n is None:
         prof = road
     else:
@@ -961,9 +963,9 @@ def write_csv(road: Road, path: str | os.PathLike, x0: float | None = None,
                header='chainage_m,elevation_m', comments='')
 
 
-# --------------------------------------------------------------------------------------------------
+# -------------------------------------------------------------------------------------------------
 # Tyre enveloping
-# --------------------------------------------------------------------------------------------------
+# -------------------------------------------------------------------------------------------------
 
 
 def moving_average(profile: RoadProfile, length: float) -> RoadProfile:

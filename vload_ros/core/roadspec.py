@@ -20,7 +20,8 @@ ramp       height (m), length (m), [at (m), 0]
 csv        path (file: chainage m, elevation m), [dx (m), median spacing]
 =========  ======================================================================================
 
-A '+' starts a new term only when a type name follows it, so exponents such as ``1e+3`` are numbers.
+A '+' starts a new term only when a type name follows it, so exponents such as ``1e+3`` are
+numbers.
 Superposed terms become a :class:`~vload_ros.core.road.SuperposedRoad` that evaluates each term on
 its own: analytic terms (harmonic, bump, step, ramp) stay exact, nothing is resampled.
 Every error is a ValueError with a one-line message naming the term and key.
@@ -72,7 +73,8 @@ def _number(term: str, key: str, text: str, unit: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise ValueError(f"road spec '{term}': {key} = {text!r} is not a number ({unit})") from None
+        raise ValueError(
+            f"road spec '{term}': {key} = {text!r} is not a number ({unit})") from None
     if not math.isfinite(v):
         raise ValueError(f"road spec '{term}': {key} = {text!r} must be finite ({unit})")
     return v
@@ -111,7 +113,8 @@ def _parse_term(term: str) -> tuple[str, dict[str, str]]:
 
 def _build(term: str, rtype: str, keys: dict[str, str], speed, default_length, default_dx):
     units = ROAD_TYPES[rtype]
-    num = {k: _number(term, k, v, units[k]) for k, v in keys.items() if units[k] not in ('', 'int')}
+    num = {k: _number(term, k, v, units[k]) for k, v in keys.items()
+           if units[k] not in ('', 'int')}
     try:
         if rtype == 'flat':
             return _road.FlatRoad()

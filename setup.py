@@ -30,6 +30,7 @@ setup(
             'vload-sim = vload_ros.cli.sim:main',
             'vload-road = vload_ros.cli.road:main',
             'vload-bag2csv = vload_ros.cli.bag2csv:main',
+            'vload-record = vload_ros.cli.record:main',
         ],
     },
 )

@@ -1,0 +1,84 @@
+"""Record the load topics to a real rosbag2 (rosbags, serialized subscriptions), read it back."""
+import numpy as np
+import pytest
+
+from ros_helpers import import_rclpy, spin_until
+
+rclpy = import_rclpy()
+
+from builtin_interfaces.msg import Time  # noqa: E402
+from geometry_msgs.msg import PointStamped, WrenchStamped  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+
+from vload_ros.cli.bag2csv import main as bag2csv  # noqa: E402
+from vload_ros.core.road import iso8608  # noqa: E402
+from vload_ros.ros.bag import BagRecorder, load_columns, read_contact_loads  # noqa: E402
+from vload_ros.vehicle_node import VehicleNode  # noqa: E402
+
+from _road_source import RoadSource  # noqa: E402
+
+QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
+MS = 1_000_000
+
+
+@pytest.mark.parametrize('storage', ['sqlite3', 'mcap'])
+def test_bag_holds_every_published_sample(make_node, ros_executor, tmp_path, storage):
+    helper = make_node('test_helper')
+    wheels = ('front', 'rear')
+    topics = {f'contact/{w}/{k}': cls for w in wheels
+              for k, cls in (('wrench', WrenchStamped), ('point', PointStamped))}
+    live = {t: [] for t in topics}
+    for t, cls in topics.items():
+        helper.create_subscription(cls, t, live[t].append, QOS)
+    bag_dir = tmp_path / 'loads_bag'
+    recorder = BagRecorder(helper, bag_dir, topics, QOS, storage=storage)
+    clock_pub = helper.create_publisher(Clock, '/clock', 10)
+    make_node(VehicleNode, parameter_overrides=[Parameter('use_sim_time', value=True),
+                                                Parameter('model', value='hcm4')])
+    RoadSource(helper).publish(iso8608('B', length=300.0, dx=0.05, seed=3), 1)
+
+    def tick(k):
+        t = 10 ** 9 + k * MS
+        clock_pub.publish(Clock(clock=Time(sec=t // 10 ** 9, nanosec=t % 10 ** 9)))
+
+    k = 0
+    while k < 400:       # drive /clock; samples are published once the road has arrived
+        tick(k)
+        spin_until(ros_executor, lambda: False, timeout_s=0.005)
+        k += 1
+    n = len(live['contact/front/wrench'])
+    assert n > 100
+    assert spin_until(ros_executor, lambda: all(recorder.counts[t] == len(live[t]) for t in topics)
+                      and all(len(v) == n for v in live.values()), timeout_s=10)
+    recorder.close()
+    assert (bag_dir / 'metadata.yaml').exists()
+
+    found_wheels, rows = read_contact_loads(bag_dir)
+    assert found_wheels == ['front', 'rear']
+    stamps = [m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec
+              for m in live['contact/front/wrench']]
+    assert sorted(rows) == stamps
+    for w in wheels:
+        for m in live[f'contact/{w}/wrench']:
+            s = m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec
+            assert rows[s][f'F_{w}'] == -m.wrench.force.z
+        for m in live[f'contact/{w}/point']:
+            s = m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec
+            assert rows[s][f'x_{w}'] == m.point.x
+
+    out = tmp_path / 'loads.csv'
+    assert bag2csv([str(bag_dir), '--out', str(out)]) == 0
+    cols = load_columns(out)
+    assert list(cols) == ['t', 'x_front', 'F_front', 'x_rear', 'F_rear']
+    np.testing.assert_array_equal(cols['F_rear'],
+                                  [-m.wrench.force.z for m in live['contact/rear/wrench']])
+    np.testing.assert_allclose(cols['t'], np.array(stamps) * 1e-9, rtol=0, atol=1e-12)
+
+
+def test_bag2csv_errors(tmp_path, capsys):
+    assert bag2csv([str(tmp_path / 'nothing'), '--out', str(tmp_path / 'x.csv')]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith('vload-bag2csv: error:') and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / 'x.csv').exists()

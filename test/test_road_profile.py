@@ -229,3 +229,28 @@ def test_moving_average_envelope_and_validation():
         R.envelope(p, -0.2)
     with pytest.raises(ValueError, match='RoadProfile'):
         R.envelope(R.harmonic(1.0, 1.0), 0.2)
+
+
+# -- property: the scalar fast path is the vector path, bit for bit ---------------------------------
+
+try:
+    from hypothesis import given, settings, strategies as st
+except ImportError:  # pragma: no cover
+    given = None
+
+if given is not None:
+    _finite_f = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)
+
+    @settings(max_examples=60, deadline=None)
+    @given(z=st.lists(st.floats(-1.0, 1.0), min_size=2, max_size=40),
+           x0=_finite_f, dx=st.floats(1e-3, 10.0),
+           u=st.lists(st.floats(-2.0, 2.0), min_size=9, max_size=30))
+    def test_scalar_and_vector_paths_are_bit_identical(z, x0, dx, u):
+        p = R.RoadProfile(x0, dx, z)
+        # Chainages spread over [start - span, end + span], plus the two end samples exactly.
+        span = p.length
+        xs = np.array([x0 + (0.5 + 0.5 * v) * span + v * span for v in u] + [x0, p.x_end])
+        vec_z, vec_s = p.elevation(xs), p.slope(xs)
+        assert xs.size > 8  # the vector path, not the small-array one
+        assert [p.elevation(float(v)) for v in xs] == vec_z.tolist()
+        assert [p.slope(float(v)) for v in xs] == vec_s.tolist()

@@ -237,11 +237,15 @@ class RoadProfile:
         return f'RoadProfile(x0={self._x0!r}, dx={self._dx!r}, n={self._n})'
 
     # evaluation ----------------------------------------------------------------------------------
-    def _locate(self, x: np.ndarray):
+    def _locate(self, x: np.ndarray, for_slope: bool = False):
         u = (x - self._x0) * self._inv_dx
-        # Beyond the last sample the scalar path returns z[-1] itself, not the cubic at t = 1
-        # (equal only to rounding): keep both paths bit-identical.
-        beyond = u >= self._n - 1
+        if for_slope:
+            # Slope 0 off the grid, decided on u exactly as the scalar path does.
+            flag = (u < 0.0) | (u > self._n - 1)
+        else:
+            # Beyond the last sample the scalar path returns z[-1] itself, not the cubic at t = 1
+            # (equal only to rounding): keep both paths bit-identical.
+            flag = u >= self._n - 1
         np.clip(u, 0.0, self._n - 1, out=u)
         with np.errstate(invalid='ignore'):
             i = u.astype(np.intp)
@@ -249,7 +253,7 @@ class RoadProfile:
         # casts to an arbitrary index, clipped here, and its NaN t propagates to the result.
         np.clip(i, 0, self._n - 2, out=i)
         u -= i
-        return i, u, beyond
+        return i, u, flag
 
     def _elevation1(self, x: float) -> float:
         u = (x - self._x0) * self._inv_dx
@@ -316,7 +320,7 @@ class RoadProfile:
             f = self._slope1
             return np.array([f(v) for v in xa.ravel().tolist()],
                             dtype=np.float64).reshape(xa.shape)
-        i, t, _ = self._locate(xa.copy())
+        i, t, outside = self._locate(xa, for_slope=True)
         z0 = self._z[i]
         m0 = self._m[i]
         d = self._z[i + 1] - z0
@@ -324,9 +328,8 @@ class RoadProfile:
         c2 = 3.0 * d - 2.0 * m0 - m1
         c3 = m0 + m1 - 2.0 * d
         s = (m0 + t * (2.0 * c2 + 3.0 * t * c3)) * self._inv_dx
-        outside = (xa < self._x0) | (xa > self._x_end)
-        if np.any(outside):
-            s = np.where(outside, 0.0, s)
+        if outside.any():
+            s[outside] = 0.0
         return s
 
 

@@ -231,7 +231,7 @@ def test_moving_average_envelope_and_validation():
         R.envelope(R.harmonic(1.0, 1.0), 0.2)
 
 
-# -- property: the scalar fast path is the vector path, bit for bit ---------------------------------
+# -- property: the scalar fast path is the vector path, bit for bit ----------------------------
 
 try:
     from hypothesis import given, settings, strategies as st

@@ -1,0 +1,43 @@
+# Default parameters of vehicle_node (ros2 run vload_ros vehicle_node --ros-args --params-file THIS).
+# `/**` applies to the node under any namespace. Units in brackets; read-only ones are set at start-up.
+# Vehicle parameter overrides: vehicle.<name> (e.g. vehicle.m_s: 1300.0), names and units in README.
+/**:
+  ros__parameters:
+    # vehicle model (read-only); one of static, 1dof, qcm, hcm2, hcm4
+    model: 'hcm4'
+    # preset of config/vehicles.yaml or FILE.yaml[:NAME]; '' = the model's paper preset (read-only)
+    vehicle: ''
+    # vehicle speed (changeable at run time) [m/s]
+    speed: 20.0
+    # chainage of the front (or only) tyre at start [m] (read-only)
+    start_x: 5.0
+    # lateral position of the wheel track on the road [m] (read-only)
+    track_y: 0.0
+    # integration step (fixed) [s] (read-only)
+    dt: 0.001
+    # timer rate; loads are published for every step, body topics once per tick [Hz] (read-only)
+    publish_rate: 1000.0
+    # most steps integrated in one tick (catch-up bound) [-] (read-only)
+    max_steps_per_tick: 200
+    # lag behind the clock beyond which steps are skipped [s] (read-only)
+    max_lag: 1.0
+    # at the end of the road: stop, or wrap to its start; one of stop, wrap
+    end_of_road: 'stop'
+    # history depth of the reliable load topics [-] (read-only)
+    qos_depth: 1000
+    # frame of the road (contact wrenches, points, odom) (read-only)
+    road_frame: 'road'
+    # body frame at the centre of gravity (read-only)
+    base_frame: 'base_link'
+    # publish contact/footprint
+    footprint.enabled: false
+    # footprint shape: 1d line load (N/m) or 2d pressure (Pa) (read-only); one of 1d, 2d
+    footprint.mode: '1d'
+    # length of load transfer L (along the road) [m] (read-only)
+    footprint.length: 0.2
+    # width of load transfer (2d only) [m] (read-only)
+    footprint.width: 0.2
+    # truncate to the main lobe (renormalized) (read-only)
+    footprint.truncate: false
+    # samples per tyre along (and across, 2d) the footprint [-] (read-only)
+    footprint.points: 21

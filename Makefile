@@ -101,7 +101,9 @@ test: build
 
 # ---------------------------------------------------------------- run
 # The nodes are started from the ament index (install/ prefix), like `ros2 run`, each in its own
-# process group (set -m); the trap sends SIGINT to every group on Ctrl-C/exit, then escalates.
+# process group (set -m while spawning, so the terminal's Ctrl-C reaches only make and this shell);
+# the trap then sends one SIGINT to every group (rclpy's clean shutdown), escalating to SIGTERM and
+# SIGKILL after 5 s.  If any process exits, the others are stopped too.
 run: build
 	@$(IN_ENV) \
 	prefix=$$(python -c "from ament_index_python.packages import get_package_prefix as p; print(p('vload_ros'))") && \
@@ -123,7 +125,9 @@ run: build
 	  if [ ! -x "$$exe/$$node" ]; then echo "error: $$exe/$$node missing"; exit 1; fi; \
 	  "$$exe/$$node" --ros-args $$(pfile $$node) "$${extra[@]}" $(ARGS) & pgids+=($$!); \
 	done; \
-	wait -n || true; echo "== make run: a process exited; stopping the others"
+	set +m; \
+	rc=0; wait -n || rc=$$?; echo "== make run: a process exited ($$rc); stopping the others"; \
+	exit $$rc
 
 # ---------------------------------------------------------------- tools
 bench: build

@@ -2,7 +2,8 @@
 #   roughness_node --ros-args --params-file config/roughness_node.yaml [-p type:=harmonic ...]
 # Floating-point parameters may be written as integers (500 is read as 500.0).
 # Units: m, cycles/m, rad; see docs/roughness_node.md for every parameter.
-roughness_node:
+# `/**` applies to the node under any name or namespace.
+/**:
   ros__parameters:
     type: iso8608          # iso8608 | harmonic | bump | step | flat | csv
     # ISO 8608 random road (Gd(n) = Gd(n0) (n / n0)^-w, n0 = 0.1 cycles/m, class centre Gd(n0))

@@ -45,7 +45,7 @@ paper_hcm4:
 golden_car:
   model: qcm
   source: >-
-    ASTM E1926-08 (IRI) / Sayers, Gillespie, Queiroz, World Bank Technical Paper 46 (1986), reference
+    ASTM E1926-08 (IRI) / Sayers, Gillespie, Paterson, World Bank Technical Paper 46 (1986), reference
     quarter car ("Golden Car") normalised by the sprung mass: k_s/m_s = 63.3 s^-2, c_s/m_s = 6.0 s^-1,
     k_t/m_s = 653 s^-2, m_u/m_s = 0.15, no tyre damping. The absolute scale m_s = 250 kg is our choice
     (the IRI does not depend on it; the loads scale with it).

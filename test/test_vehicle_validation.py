@@ -45,12 +45,12 @@ def cases():
 @pytest.mark.parametrize('kind, omega, label', list(cases()))
 def test_steady_state_matches_analytic(kind, omega, label, dt, tol):
     model = build_model(kind)
-    # Transients from the start at rest decay at the slowest rate; run until they are < 1e-12.
-    duration = 28.0 / slowest_decay_rate(model) + 3.0
-    road = CosineRoad(AMPLITUDE, 2 * np.pi * SPEED / omega)
-    result = simulate(model, road, SPEED, duration, dt)
+    # Transients from the start at rest decay at the slowest rate: fit only after they are < 1e-12.
     window = max(3.0, 10 * 2 * np.pi / omega)
-    sel = result.t >= result.t[-1] - window
+    settle = 28.0 / slowest_decay_rate(model)
+    road = CosineRoad(AMPLITUDE, 2 * np.pi * SPEED / omega)
+    result = simulate(model, road, SPEED, settle + window, dt)
+    sel = result.t >= settle
     analytic = harmonic_response(model, omega, AMPLITUDE, SPEED)
     checked = [k for k in analytic if not k.startswith('y_')]
     assert len(checked) == 3 * model.n_dof + model.n_wheels

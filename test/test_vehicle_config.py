@@ -28,3 +28,9 @@ def test_node_starts_from_the_config_file(make_node):
     assert node.get_parameter('speed').value == 12.5
     assert node.get_parameter('vehicle.m_s').value == 1200.0
     assert node.get_parameter('end_of_road').value == 'stop'
+
+
+def test_readme_documents_every_parameter():
+    readme = (CONFIG.parent.parent / 'README.md').read_text()
+    for spec in STRUCTURE_SPECS + NODE_SPECS:
+        assert f'| `{spec.name}` |' in readme, spec.name

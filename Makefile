@@ -42,7 +42,7 @@ ARGS        ?=
 PARAMS_FILE ?=
 
 # Run a command in the project environment (venv or /opt/ros, install/, DDS variables).
-IN_ENV := source ./env.sh &&
+IN_ENV := export VLOAD_VENV=$(abspath $(VENV)) && source ./env.sh &&
 
 .PHONY: help setup venv build test run bench sim clean distclean
 
@@ -77,7 +77,7 @@ $(VENV_STAMP): $(REQS)
 	@echo $(ROS_MODE) > $(VENV)/.vload-mode
 	@# colcon must never crawl the venv: the ROS wheels ship package.xml files under share/.
 	@touch $(VENV)/COLCON_IGNORE
-	@echo "== pip install -r $(REQS)"
+	@echo "== pip install $(addprefix -r ,$(REQS))"
 	@# (the grep only drops this machine's noise about empty local index directories)
 	@$(VENV)/bin/python -m pip install --disable-pip-version-check -q $(addprefix -r ,$(REQS)) 2>&1 \
 	  | { grep -v -e 'is ignored: it is neither a file nor a directory' || true; }

@@ -114,11 +114,14 @@ run: build
 	set -m && pgids=() && \
 	stop() { \
 	  trap - INT TERM HUP EXIT; \
-	  for g in "$${pgids[@]}"; do kill -INT -- -$$g 2>/dev/null || true; done; \
-	  for _ in $$(seq 50); do alive=0; for g in "$${pgids[@]}"; do \
-	    kill -0 -- -$$g 2>/dev/null && alive=1; done; [ $$alive = 0 ] && break; sleep 0.1; done; \
-	  for g in "$${pgids[@]}"; do kill -TERM -- -$$g 2>/dev/null || true; done; \
-	  sleep 0.5; for g in "$${pgids[@]}"; do kill -KILL -- -$$g 2>/dev/null || true; done; \
+	  for sig in INT TERM KILL; do \
+	    alive=(); for g in "$${pgids[@]}"; do kill -0 -- -$$g 2>/dev/null && alive+=($$g); done; \
+	    [ $${#alive[@]} = 0 ] && break; \
+	    [ $$sig = INT ] || echo "== make run: sending SIG$$sig to $${alive[*]}"; \
+	    for g in "$${alive[@]}"; do kill -$$sig -- -$$g 2>/dev/null || true; done; \
+	    for _ in $$(seq 50); do any=0; for g in "$${alive[@]}"; do \
+	      kill -0 -- -$$g 2>/dev/null && any=1; done; [ $$any = 0 ] && break; sleep 0.1; done; \
+	  done; \
 	  wait 2>/dev/null || true; echo "== make run: stopped"; }; \
 	trap 'stop; exit 130' INT TERM HUP && trap stop EXIT && \
 	for node in roughness_node vehicle_node load_monitor; do \

@@ -87,8 +87,10 @@ $(VENV_STAMP): $(REQS)
 $(BUILD_STAMP): $(VENV_STAMP) $(PKG_SOURCES)
 	@echo "== colcon build into install/"
 	@# Only the venv: colcon needs no ament prefix (in the system route ROS is sourced already).
-	@source $(VENV)/bin/activate && colcon --log-base log build --paths . --build-base build --install-base install \
-	    --event-handlers console_direct- $(COLCON_ARGS)
+	@# `python -m colcon`: colcon may come from the system site-packages (no script in the venv),
+	@# and colcon builds with the interpreter it runs in, which must be the venv's.
+	@source $(VENV)/bin/activate && python -m colcon --log-base log build --paths . \
+	    --build-base build --install-base install --event-handlers console_direct- $(COLCON_ARGS)
 	@touch $@
 
 # ---------------------------------------------------------------- test

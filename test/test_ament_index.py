@@ -10,6 +10,7 @@ test also holds on a fresh clone and never depends on a stale ``install/``), the
   ``contact/front/wrench`` (skipped, with the reason, only while ``vload_ros/vehicle_node.py``
   does not exist yet).
 """
+import importlib.util
 import os
 import shutil
 import subprocess
@@ -28,9 +29,13 @@ FIRST_WRENCH_TIMEOUT_S = 60.0  # two cold Python + DDS start-ups on a loaded 2-c
 
 
 def _colcon():
-    """Return the colcon command of this interpreter's environment, or None."""
-    candidate = os.path.join(os.path.dirname(sys.executable), 'colcon')
-    return candidate if os.access(candidate, os.X_OK) else shutil.which('colcon')
+    """Return the colcon command line for this interpreter, or None if colcon is missing."""
+    # `python -m colcon` with this interpreter: colcon builds ament_python packages with the
+    # interpreter it runs in, and its module may live in system site-packages (no venv script).
+    if importlib.util.find_spec('colcon') is not None:
+        return [sys.executable, '-m', 'colcon']
+    script = shutil.which('colcon')
+    return [script] if script else None
 
 
 def _site_packages(prefix):
@@ -45,7 +50,7 @@ def colcon_install(tmp_path_factory):
     if colcon is None:
         ros_unavailable('colcon is not installed in this environment (requirements/dev.txt)')
     base = tmp_path_factory.mktemp('colcon')
-    cmd = [colcon, '--log-base', str(base / 'log'), 'build', '--paths', REPO_ROOT,
+    cmd = colcon + ['--log-base', str(base / 'log'), 'build', '--paths', REPO_ROOT,
            '--build-base', str(base / 'build'), '--install-base', str(base / 'install'),
            '--event-handlers', 'console_direct-']
     result = subprocess.run(cmd, cwd=str(base), capture_output=True, text=True,

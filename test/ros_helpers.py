@@ -65,7 +65,7 @@ def ros_executor(ros_context):
 
 @pytest.fixture
 def make_node(ros_context, ros_executor):
-    """Return a factory ``make_node(cls_or_name, **kwargs)`` creating nodes in ``ros_context``.
+    """Return a factory creating nodes in ``ros_context`` (call it with a class or a name).
 
     ``cls_or_name`` is a ``Node`` subclass (constructed with ``context=ros_context`` and the
     keyword arguments) or a plain node name (an ``rclpy.node.Node``).  Each node is added to
@@ -171,7 +171,8 @@ class NodeProcess:
 
     def stop(self, grace_s=5.0):
         """Stop the process group; return the exit code."""
-        for sig, wait_s in ((signal.SIGINT, grace_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
+        steps = ((signal.SIGINT, grace_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0))
+        for sig, wait_s in steps:
             if self.proc.poll() is not None:
                 break
             try:

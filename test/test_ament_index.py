@@ -51,8 +51,8 @@ def colcon_install(tmp_path_factory):
         ros_unavailable('colcon is not installed in this environment (requirements/dev.txt)')
     base = tmp_path_factory.mktemp('colcon')
     cmd = colcon + ['--log-base', str(base / 'log'), 'build', '--paths', REPO_ROOT,
-           '--build-base', str(base / 'build'), '--install-base', str(base / 'install'),
-           '--event-handlers', 'console_direct-']
+                    '--build-base', str(base / 'build'), '--install-base', str(base / 'install'),
+                    '--event-handlers', 'console_direct-']
     result = subprocess.run(cmd, cwd=str(base), capture_output=True, text=True,
                             timeout=BUILD_TIMEOUT_S)
     assert result.returncode == 0, 'colcon build failed:\n{}\n{}'.format(
@@ -72,7 +72,7 @@ def ament_env(colcon_install, monkeypatch):
 
 
 def _executable_paths(prefix):
-    """Return ``{name: path}`` of executables in ``<prefix>/lib/<pkg>`` (``ros2 pkg executables``)."""
+    """Return ``{name: path}`` of the executables in ``<prefix>/lib/<pkg>`` (as ros2 pkg)."""
     base = os.path.join(prefix, 'lib', PACKAGE)
     found = {}
     for dirpath, _, filenames in os.walk(base):

@@ -1,4 +1,4 @@
-"""roughness_node: parameters -> road core profile -> ``road/profile`` (PointCloud2) + ``road/info``.
+"""roughness_node: parameters -> road core profile -> ``road/profile`` + ``road/info``.
 
 The node declares its parameters (:data:`PARAMS`, one table for descriptors, validation and the
 frozen :data:`RoughnessConfig`), builds the road with the road core (vload_ros.core.road, iri) and
@@ -97,7 +97,7 @@ class RoadBuild:
     iri: float  # m/km, NaN if not computable
 
     def summary(self) -> str:
-        """Return the one-line log summary (type, class, length, rms, IRI)."""
+        """Return the one-line log text: type, class, length, rms and IRI."""
         c = self.config
         kind = f'iso8608 class {c.road_class}' if c.type == 'iso8608' else c.type
         iri = f'{self.iri:.2f} m/km' if math.isfinite(self.iri) else 'n/a'

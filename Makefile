@@ -7,7 +7,8 @@
 # ROS_DISTRO=jazzy is sourced) and `colcon build` into install/.  Stamp files make re-runs cheap:
 # pip runs only when requirements/*.txt changed, colcon only when package sources changed.
 # DDS stays on this machine: every ROS process gets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a
-# non-zero ROS_DOMAIN_ID (tests: a random one per run; run/sim/bench: env.sh's per-user default).
+# non-zero ROS_DOMAIN_ID (test/bench: a random one per run; run/sim: env.sh's per-user default,
+# 1 + uid % 100, so a `source env.sh` shell sees the `make run` graph).
 
 SHELL := /bin/bash
 .SHELLFLAGS := -eu -o pipefail -c
@@ -135,8 +136,10 @@ run: build
 	exit $$rc
 
 # ---------------------------------------------------------------- tools
+# Benchmarks get their own random domain too: a running `make run` must not disturb them.
 bench: build
-	@$(IN_ENV) for f in bench/*.py; do [ -e "$$f" ] || continue; echo "== $$f"; python "$$f"; done
+	@$(IN_ENV) export ROS_DOMAIN_ID=$$(( (RANDOM + $$$$) % 101 + 1 )) && \
+	  for f in bench/*.py; do [ -e "$$f" ] || continue; echo "== $$f"; python "$$f"; done
 
 sim: build
 	@$(IN_ENV) vload-sim $(ARGS)

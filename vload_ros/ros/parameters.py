@@ -338,8 +338,13 @@ class OnSetCallback(Generic[T]):
             if pending is None or pending[0] != self._key(mine):
                 # Not the change on_set validated (cannot happen with rclpy's call order): rebuild.
                 candidate = dict(self._values)
-                candidate.update({p.name: self.table[p.name].check(p.value) for p in mine})
-                pending = (None, candidate, self.build(candidate))
+                try:
+                    candidate.update({p.name: self.table[p.name].check(p.value) for p in mine})
+                    pending = (None, candidate, self.build(candidate))
+                except ValueError as exc:
+                    if self.logger is not None:
+                        self.logger.error(f'parameters set without validation, ignored: {exc}')
+                    return
             self._values = pending[1]
             self.built = pending[2]
         if self.apply is not None:

@@ -16,7 +16,6 @@ import sys
 import time
 
 import rclpy
-from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped, PointStamped, WrenchStamped
 from nav_msgs.msg import Odometry
@@ -41,10 +40,6 @@ ROAD_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL,
                       history=HistoryPolicy.KEEP_LAST)
 BODY_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-
-
-def _stamp(ns: int) -> Time:
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 class VehicleNode(Node):
@@ -89,7 +84,6 @@ class VehicleNode(Node):
             values['footprint.points'], values['road_frame'], self.track_y)
 
         self._road: RoadProfile | None = None
-        self._last_stamp = Time()
         self._assembler = RoadAssembler()
         self._stepper: Stepper | None = None
         self._out = None
@@ -97,7 +91,10 @@ class VehicleNode(Node):
         self._stopped = False
         self._lift_offs = [0] * self.model.n_wheels
         self._rejected_roads = 0
-        self._diag_last = (time.monotonic(), None, 0)
+        self._diag_last = (time.monotonic(), None, 0, time.process_time())
+        # Seconds spent in integration, message building, publishing; and steps, since the last
+        # diagnostics (the per-step cost breakdown of the tick).
+        self._cost = [0.0, 0.0, 0.0, 0]
         self.create_subscription(PointCloud2, 'road/profile', self._on_road_cloud, ROAD_QOS)
         self.create_subscription(DiagnosticStatus, 'road/info', self._on_road_info, ROAD_QOS)
         self._params.activate(self._apply)
@@ -146,7 +143,10 @@ class VehicleNode(Node):
             self._scheduler.restart()
         else:
             self._stepper.set_road(road)
-            self._stopped = False
+            if self._stopped:
+                # Stopped at the end of the old road: start afresh at start_x on the new one.
+                self._stopped = False
+                self._scheduler.restart()
         self.get_logger().info(
             f'road {"received" if first else "replaced"}: {road.x_start:.2f} .. {road.x_end:.2f} m,'
             f' {road.z.size} samples')
@@ -173,8 +173,12 @@ class VehicleNode(Node):
         if plan.steps == 0:
             return
         t_ns = self._scheduler.sim_time_ns - plan.steps * self._scheduler.dt_ns
+        perf = time.perf_counter
+        cost = self._cost
         for _ in range(plan.steps):
+            t_a = perf()
             stepper.step()
+            cost[0] += perf() - t_a
             t_ns += self._scheduler.dt_ns
             self._publish_loads(t_ns)
             if self._end_of_road():
@@ -195,35 +199,58 @@ class VehicleNode(Node):
         return True
 
     def _publish_loads(self, t_ns: int) -> None:
+        perf = time.perf_counter
+        t_a = perf()
         out = self._stepper.outputs(self._out)
-        stamp = _stamp(t_ns)
-        self._msgs.fill(out, stamp)
+        sec, nanosec = divmod(t_ns, 1_000_000_000)
+        msgs = self._msgs
+        msgs.fill_loads(out, sec, nanosec)
+        t_b = perf()
         for j, pub in enumerate(self._wrench_pubs):
-            pub.publish(self._msgs.wrenches[j])
-            self._point_pubs[j].publish(self._msgs.points[j])
+            pub.publish(msgs.wrenches[j])
+            self._point_pubs[j].publish(msgs.points[j])
             if self._contact_prev[j] and not out.contact[j]:
                 self._lift_offs[j] += 1
             self._contact_prev[j] = out.contact[j]
-        self._last_stamp = stamp
+        cost = self._cost
+        cost[1] += t_b - t_a
+        cost[2] += perf() - t_b
+        cost[3] += 1
 
     def _publish_body(self, t_ns: int) -> None:
-        self._joint_pub.publish(self._msgs.joint_state)
-        self._accel_pub.publish(self._msgs.accel)
-        self._odom_pub.publish(self._msgs.odom)
-        if self._runtime.footprint_enabled:
-            self._footprint_pub.publish(self._footprint.fill(self._out, self._last_stamp))
+        # The body topics carry the state of the last step published by _publish_loads.
+        perf = time.perf_counter
+        t_a = perf()
+        sec, nanosec = divmod(t_ns, 1_000_000_000)
+        msgs = self._msgs
+        msgs.fill_body(self._out, sec, nanosec)
+        footprint = (self._footprint.fill(self._out, sec, nanosec)
+                     if self._runtime.footprint_enabled else None)
+        t_b = perf()
+        self._joint_pub.publish(msgs.joint_state)
+        self._accel_pub.publish(msgs.accel)
+        self._odom_pub.publish(msgs.odom)
+        if footprint is not None:
+            self._footprint_pub.publish(footprint)
+        cost = self._cost
+        cost[1] += t_b - t_a
+        cost[2] += perf() - t_b
 
     # -- diagnostics -----------------------------------------------------------------------
     def _publish_diagnostics(self) -> None:
         now = time.monotonic()
-        last_wall, last_sim, last_steps = self._diag_last
+        cpu = time.process_time()
+        last_wall, last_sim, last_steps, last_cpu = self._diag_last
         sim = self._scheduler.sim_time_ns
         steps = self._scheduler.steps_done
         wall = now - last_wall
         rtf = ((sim - last_sim) * 1e-9 / wall) if (sim is not None and last_sim is not None
                                                     and wall > 0) else 0.0
         rate = max(steps - last_steps, 0) / wall if wall > 0 else 0.0
-        self._diag_last = (now, sim, steps)
+        self._diag_last = (now, sim, steps, cpu)
+        integ, build, publish, n_cost = self._cost
+        self._cost = [0.0, 0.0, 0.0, 0]
+        per_step = 1e6 / n_cost if n_cost else 0.0
         status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: vehicle',
                                   hardware_id=self.model.kind)
         if self._stepper is None:
@@ -251,6 +278,11 @@ class VehicleNode(Node):
             'road_left_s': f'{left / self._runtime.speed:.3f}' if self._runtime.speed > 0
             else 'inf',
             'rejected_road_messages': str(self._rejected_roads),
+            'cpu_percent_of_one_core': f'{100.0 * (cpu - last_cpu) / wall:.2f}' if wall > 0
+            else '0',
+            'cost_integration_us_per_step': f'{integ * per_step:.2f}',
+            'cost_messages_us_per_step': f'{build * per_step:.2f}',
+            'cost_publishing_us_per_step': f'{publish * per_step:.2f}',
         }
         for j, wheel in enumerate(self.model.wheel_names):
             values[f'lift_offs_{wheel}'] = str(self._lift_offs[j])

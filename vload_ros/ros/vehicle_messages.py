@@ -12,7 +12,8 @@ Sign and frame conventions (REP 103, z up):
 * ``body/joint_states``: the DOF names with the paper's signs (theta > 0 front up), position and
   velocity.
 
-Messages are built once and only their numeric fields are rewritten each tick.
+Messages are serialized once (``serialized.MessageTemplate``) and only their numeric fields are
+rewritten in the CDR bytes each tick.
 """
 from __future__ import annotations
 
@@ -24,49 +25,100 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState, PointCloud2, PointField
 
 from .conversions import ros_pitch_from_theta as ros_pitch
+from .serialized import MessageTemplate
+
+
+def _setter(path: str):
+    """Setter ``f(msg, value)`` of the dotted attribute ``path`` (``'wrench.force.z'``)."""
+    *parents, leaf = path.split('.')
+
+    def set_value(msg, value):
+        for name in parents:
+            msg = getattr(msg, name)
+        setattr(msg, leaf, value)
+    return set_value
+
+
+def _item_setter(field: str, index: int):
+    def set_item(msg, value):
+        getattr(msg, field)[index] = value
+    return set_item
 
 
 class VehicleMessages:
-    """Preallocated messages of one vehicle; ``fill`` writes one step's outputs into them."""
+    """Preserialized messages of one vehicle; ``fill_*`` write one step's outputs into them.
+
+    After ``fill_loads``, ``wrenches[j]`` and ``points[j]`` are the CDR bytes of wheel j's
+    WrenchStamped and PointStamped; after ``fill_body``, ``joint_state``, ``accel`` and ``odom``
+    the body messages (publish them as they are: ``Publisher.publish`` takes bytes).
+    """
 
     def __init__(self, model, road_frame: str, base_frame: str, track_y: float) -> None:
         self.model = model
         self.track_y = float(track_y)
-        self.wrenches = [WrenchStamped() for _ in model.wheel_names]
-        self.points = [PointStamped() for _ in model.wheel_names]
-        for msg in (*self.wrenches, *self.points):
-            msg.header.frame_id = road_frame
-        self.joint_state = JointState()
-        self.joint_state.header.frame_id = base_frame
-        self.joint_state.name = list(model.dof_names)
-        self.accel = AccelStamped()
-        self.accel.header.frame_id = base_frame
-        self.odom = Odometry()
-        self.odom.header.frame_id = road_frame
-        self.odom.child_frame_id = base_frame
-        self.odom.pose.pose.orientation.w = 1.0
+        n = model.n_dof
+        self._wrench = []
+        self._point = []
+        for _ in model.wheel_names:
+            w = WrenchStamped()
+            w.header.frame_id = road_frame
+            self._wrench.append(MessageTemplate(w, [_setter('wrench.force.z')]))
+            p = PointStamped()
+            p.header.frame_id = road_frame
+            p.point.y = self.track_y
+            self._point.append(MessageTemplate(p, [_setter('point.x'), _setter('point.z')]))
+        js = JointState()
+        js.header.frame_id = base_frame
+        js.name = list(model.dof_names)
+        js.position = [0.0] * n
+        js.velocity = [0.0] * n
+        self._joint = MessageTemplate(
+            js, [_item_setter('position', i) for i in range(n)]
+            + [_item_setter('velocity', i) for i in range(n)])
+        acc = AccelStamped()
+        acc.header.frame_id = base_frame
+        self._accel = MessageTemplate(acc, [_setter('accel.linear.z'), _setter('accel.angular.y')])
+        od = Odometry()
+        od.header.frame_id = road_frame
+        od.child_frame_id = base_frame
+        od.pose.pose.position.y = self.track_y
+        self._odom = MessageTemplate(od, [
+            _setter('pose.pose.position.x'), _setter('pose.pose.position.z'),
+            _setter('pose.pose.orientation.y'), _setter('pose.pose.orientation.w'),
+            _setter('twist.twist.linear.x'), _setter('twist.twist.linear.z'),
+            _setter('twist.twist.angular.y')])
         names = model.dof_names
         self._i_heave = names.index('x_s') if 'x_s' in names else None
         self._i_theta = names.index('theta') if 'theta' in names else None
+        self.wrenches: list[bytes] = [t.bytes() for t in self._wrench]
+        self.points: list[bytes] = [t.bytes() for t in self._point]
+        self.joint_state = self._joint.bytes()
+        self.accel = self._accel.bytes()
+        self.odom = self._odom.bytes()
 
-    def fill(self, out, stamp) -> None:
-        """Write step outputs ``out`` (core StepOutputs) stamped ``stamp`` (builtin Time)."""
-        force = out.force
-        wheel_x = out.wheel_x
-        wheel_y = out.wheel_y
-        for j in range(len(self.wrenches)):
-            w = self.wrenches[j]
-            w.header.stamp = stamp
-            w.wrench.force.z = -float(force[j])
-            p = self.points[j]
-            p.header.stamp = stamp
-            p.point.x = float(wheel_x[j])
-            p.point.y = self.track_y
-            p.point.z = float(wheel_y[j])
-        js = self.joint_state
-        js.header.stamp = stamp
-        js.position = out.x.tolist()
-        js.velocity = out.xdot.tolist()
+    def fill_loads(self, out, sec: int, nanosec: int) -> None:
+        """Contact wrench (force.z = -F) and contact point of every wheel at stamp sec.nanosec."""
+        force, wheel_x, wheel_y = out.force, out.wheel_x, out.wheel_y
+        for j in range(len(self._wrench)):
+            w = self._wrench[j]
+            w.set_stamp(sec, nanosec)
+            w.set(0, -float(force[j]))
+            self.wrenches[j] = w.bytes()
+            p = self._point[j]
+            p.set_stamp(sec, nanosec)
+            p.set(0, float(wheel_x[j]))
+            p.set(1, float(wheel_y[j]))
+            self.points[j] = p.bytes()
+
+    def fill_body(self, out, sec: int, nanosec: int) -> None:
+        """Joint states (paper signs), body acceleration and odometry (REP 103 pitch)."""
+        js = self._joint
+        js.set_stamp(sec, nanosec)
+        n = len(out.x)
+        for i in range(n):
+            js.set(i, float(out.x[i]))
+            js.set(n + i, float(out.xdot[i]))
+        self.joint_state = js.bytes()
         heave = heave_v = heave_a = theta = theta_v = theta_a = 0.0
         if self._i_heave is not None:
             i = self._i_heave
@@ -74,23 +126,18 @@ class VehicleMessages:
         if self._i_theta is not None:
             i = self._i_theta
             theta, theta_v, theta_a = float(out.x[i]), float(out.xdot[i]), float(out.xddot[i])
-        acc = self.accel
-        acc.header.stamp = stamp
-        acc.accel.linear.z = heave_a
-        acc.accel.angular.y = ros_pitch(theta_a)
-        od = self.odom
-        od.header.stamp = stamp
-        pose = od.pose.pose
-        pose.position.x = float(out.cg_x)
-        pose.position.y = self.track_y
-        pose.position.z = heave
+        acc = self._accel
+        acc.set_stamp(sec, nanosec)
+        acc.set(0, heave_a)
+        acc.set(1, ros_pitch(theta_a))
+        self.accel = acc.bytes()
+        od = self._odom
+        od.set_stamp(sec, nanosec)
         half = 0.5 * ros_pitch(theta)
-        pose.orientation.y = math.sin(half)
-        pose.orientation.w = math.cos(half)
-        tw = od.twist.twist
-        tw.linear.x = float(out.speed)
-        tw.linear.z = heave_v
-        tw.angular.y = ros_pitch(theta_v)
+        for i, value in enumerate((float(out.cg_x), heave, math.sin(half), math.cos(half),
+                                   float(out.speed), heave_v, ros_pitch(theta_v))):
+            od.set(i, value)
+        self.odom = od.bytes()
 
 
 class FootprintCloud:
@@ -129,17 +176,19 @@ class FootprintCloud:
         msg.point_step = 24
         msg.row_step = 24 * msg.width
         msg.is_dense = True
-        self.msg = msg
+        self._data[:, 1] = self.track_y + np.tile(self._dy, n_wheels)
+        self._template = MessageTemplate(
+            msg, block=(lambda m, data: setattr(m, 'data', data), self._data.nbytes))
 
-    def fill(self, out, stamp) -> PointCloud2:
-        """Write the footprints at ``out.wheel_x`` and ``out.force`` (the load is linear in F)."""
+    def fill(self, out, sec: int, nanosec: int) -> bytes:
+        """CDR bytes of the footprints at ``out.wheel_x`` and ``out.force`` (linear in F)."""
         per = self._dx.size
         d = self._data
         for j in range(self.n_wheels):
             rows = slice(j * per, (j + 1) * per)
-            d[rows, 0] = out.wheel_x[j] + self._dx
-            d[rows, 1] = self.track_y + self._dy
-            d[rows, 2] = self._shape * out.force[j]
-        self.msg.header.stamp = stamp
-        self.msg.data = d.astype('<f8', copy=False).tobytes()
-        return self.msg
+            np.add(self._dx, out.wheel_x[j], out=d[rows, 0])
+            np.multiply(self._shape, out.force[j], out=d[rows, 2])
+        t = self._template
+        t.set_stamp(sec, nanosec)
+        t.set_block(d.astype('<f8', copy=False).data.cast('B'))
+        return t.bytes()

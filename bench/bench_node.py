@@ -1,0 +1,203 @@
+"""vehicle_node performance: real time at 1 kHz, and lockstep with /clock as fast as it goes.
+
+Starts roughness_node and vehicle_node (hcm4, dt = 1 ms, publish_rate 1 kHz, footprint on) as
+processes from the colcon install tree (as `ros2 run` would), then
+
+1. real time, for ``--seconds`` (default 60): the node's own diagnostics over the window
+   (real-time factor, late ticks, CPU time of its own process as a share of one core, cost per
+   step of integration / message building / publishing) and the wrench rate received here;
+   also the process CPU time read from /proc for cross-check;
+2. lockstep: a fresh vehicle_node with use_sim_time; this script publishes /clock one step ahead
+   each time the loads of the previous step arrived, for ``--lockstep-steps`` steps, and prints the
+   simulated seconds per wall second.
+
+Run: `make bench` or `source env.sh && python bench/bench_node.py [--seconds 60]`.
+Requires `make build` (install/). DDS stays local (env.sh: LOCALHOST, non-zero domain id).
+"""
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'test'))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+try:
+    from _machine import machine_line  # noqa: E402
+except ImportError:  # pragma: no cover - written by the batch benchmark's author
+    def machine_line():
+        model = next((line.split(':', 1)[1].strip() for line in open('/proc/cpuinfo')
+                      if line.startswith('model name')), 'unknown CPU')
+        return f'machine: {model}, {os.cpu_count()} cores'
+
+
+_lock = None
+
+
+def lock_free_domain():
+    """A domain id in 1..101 that no test session or benchmark holds (same locks as conftest)."""
+    global _lock
+    import fcntl
+    import tempfile
+    for k in range(101):
+        domain = 1 + (os.getpid() + k) % 101
+        f = open(os.path.join(tempfile.gettempdir(), f'vload_ros-dds-domain-{domain}.lock'), 'a')
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        _lock = f
+        return domain
+    sys.exit('no free ROS_DOMAIN_ID in 1..101')
+
+
+def cpu_seconds(pid):
+    """utime + stime of a process (s), from /proc."""
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def start(exe, args, env, log):
+    return subprocess.Popen([exe, '--ros-args', *args], env=env, stdout=log, stderr=log,
+                            stdin=subprocess.DEVNULL, start_new_session=True)
+
+
+def stop(proc):
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--seconds', type=float, default=60.0)
+    ap.add_argument('--lockstep-steps', type=int, default=20000)
+    args = ap.parse_args()
+    # Our own DDS graph: loopback only, and a domain id no other run on this machine uses now
+    # (env.sh's per-user default would be shared with the user's other shells).
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ.pop('ROS_STATIC_PEERS', None)
+    os.environ['ROS_DOMAIN_ID'] = str(lock_free_domain())
+
+    import rclpy
+    from ament_index_python.packages import get_package_prefix
+    from builtin_interfaces.msg import Time
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+
+    from ros_helpers import ros_child_env
+
+    print(machine_line())
+    exe = os.path.join(get_package_prefix('vload_ros'), 'lib', 'vload_ros')
+    env = ros_child_env()
+    log = open('/tmp/vload_bench_node.log', 'wb')
+    road = start(os.path.join(exe, 'roughness_node'),
+                 ['-p', 'length:=5000.0', '-p', 'road_class:=C'], env, log)
+    common = ['-p', 'model:=hcm4', '-p', 'dt:=0.001', '-p', 'publish_rate:=1000.0',
+              '-p', 'footprint.enabled:=true', '-p', 'end_of_road:=wrap']
+    rclpy.init(args=[])
+    node = rclpy.create_node('bench_node')
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    counts = {'front': 0, 'rear': 0}
+    stamps = []
+    node.create_subscription(WrenchStamped, '/rt/contact/front/wrench',
+                             lambda m: counts.__setitem__('front', counts['front'] + 1), qos)
+    diags = []
+    node.create_subscription(DiagnosticArray, '/diagnostics', diags.append, qos)
+    try:
+        # ---- real time
+        veh = start(os.path.join(exe, 'vehicle_node'),
+                    ['-r', '__ns:=/rt', '-r', 'road/profile:=/road/profile',
+                     '-r', 'road/info:=/road/info', *common], env, log)
+        t_end = time.monotonic() + 30
+        while counts['front'] == 0 and time.monotonic() < t_end:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        if counts['front'] == 0:
+            sys.exit('no wrench from vehicle_node within 30 s; see /tmp/vload_bench_node.log')
+        warm = time.monotonic() + 3.0
+        while time.monotonic() < warm:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        diags.clear()
+        c0, w0, n0 = cpu_seconds(veh.pid), time.monotonic(), counts['front']
+        t_end = w0 + args.seconds
+        while time.monotonic() < t_end:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        c1, w1, n1 = cpu_seconds(veh.pid), time.monotonic(), counts['front']
+        mine = [dict((kv.key, kv.value) for kv in s.values)
+                for d in diags for s in d.status if s.name.startswith('/rt/')]
+        stop(veh)
+        if len(mine) < 2:
+            sys.exit('too few diagnostics received')
+        first, last = mine[0], mine[-1]
+        steps = int(last['steps']) - int(first['steps'])
+        wall_diag = len(mine) - 1
+        late = int(last['late_ticks']) - int(first['late_ticks'])
+        rtf_values = [float(d['real_time_factor']) for d in mine[1:]]
+        print(f'real time, hcm4, dt 1 ms, 1 kHz, every topic (footprint on), {w1 - w0:.1f} s:')
+        print(f'  real-time factor (steps x dt / wall, over the window): '
+              f'{steps * 1e-3 / wall_diag:.5f}  (per-second min {min(rtf_values):.4f})')
+        print(f'  late ticks: {late} of {steps} steps = {100.0 * late / max(steps, 1):.3f} %')
+        print(f'  CPU of vehicle_node (own process time, /proc): '
+              f'{100.0 * (c1 - c0) / (w1 - w0):.1f} % of one core; node-reported mean '
+              f'{sum(float(d["cpu_percent_of_one_core"]) for d in mine[1:]) / (len(mine) - 1):.1f} %')
+        print(f'  wrenches received here: {(n1 - n0) / (w1 - w0):.1f} /s per tyre')
+        for key in ('integration', 'messages', 'publishing'):
+            vals = [float(d[f'cost_{key}_us_per_step']) for d in mine[1:]]
+            print(f'  cost {key:>11}: {sum(vals) / len(vals):7.2f} us per step')
+
+        # ---- lockstep
+        got = {'n': 0}
+        node.create_subscription(WrenchStamped, '/ls/contact/rear/wrench',
+                                 lambda m: got.__setitem__('n', got['n'] + 1), qos)
+        clock = node.create_publisher(Clock, '/clock', 10)
+        veh = start(os.path.join(exe, 'vehicle_node'),
+                    ['-r', '__ns:=/ls', '-r', 'road/profile:=/road/profile',
+                     '-r', 'road/info:=/road/info', '-p', 'use_sim_time:=true', *common], env,
+                    log)
+
+        def tick(k):
+            t = 10 ** 9 + k * 10 ** 6
+            clock.publish(Clock(clock=Time(sec=t // 10 ** 9, nanosec=t % 10 ** 9)))
+
+        k = 0
+        t_end = time.monotonic() + 30
+        while got['n'] == 0 and time.monotonic() < t_end:
+            tick(k)
+            k += 1
+            rclpy.spin_once(node, timeout_sec=0.01)
+        if got['n'] == 0:
+            sys.exit('no lockstep wrench within 30 s')
+        start_n, w0 = got['n'], time.monotonic()
+        c0 = cpu_seconds(veh.pid)
+        for _ in range(args.lockstep_steps):
+            k += 1
+            want = got['n'] + 1
+            tick(k)
+            while got['n'] < want:
+                rclpy.spin_once(node, timeout_sec=1.0)
+        w1 = time.monotonic()
+        c1 = cpu_seconds(veh.pid)
+        stop(veh)
+        sim = (got['n'] - start_n) * 1e-3
+        print(f'lockstep with /clock (one step per clock message, next clock after the loads '
+              f'arrived), {got["n"] - start_n} steps:')
+        print(f'  {sim / (w1 - w0):.1f} x real time ({(got["n"] - start_n) / (w1 - w0):.0f} '
+              f'steps/s), vehicle_node CPU {100.0 * (c1 - c0) / (w1 - w0):.0f} % of one core')
+    finally:
+        stop(road)
+        node.destroy_node()
+        rclpy.try_shutdown()
+        log.close()
+
+
+if __name__ == '__main__':
+    main()

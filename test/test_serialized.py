@@ -1,0 +1,86 @@
+"""Preserialized templates decode to exactly the messages rclpy would have published."""
+import math
+
+import numpy as np
+import pytest
+
+from ros_helpers import import_rclpy
+
+import_rclpy()
+
+from geometry_msgs.msg import AccelStamped, PointStamped, WrenchStamped  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
+from sensor_msgs.msg import JointState, PointCloud2  # noqa: E402
+
+from vload_ros.core.footprint import Footprint1D, Footprint2D  # noqa: E402
+from vload_ros.core.models import build_model  # noqa: E402
+from vload_ros.core.road import iso8608  # noqa: E402
+from vload_ros.core.simulate import Stepper  # noqa: E402
+from vload_ros.ros.vehicle_messages import FootprintCloud, VehicleMessages  # noqa: E402
+
+
+@pytest.mark.parametrize('kind', ['qcm', 'hcm4', '1dof', 'static'])
+def test_templates_equal_rclpy_serialization(kind):
+    model = build_model(kind)
+    stepper = Stepper(model, iso8608('D', length=300.0, seed=2), 17.0, 1e-3, start_x=6.0)
+    for _ in range(250):
+        stepper.step()
+    out = stepper.outputs()
+    msgs = VehicleMessages(model, 'road', 'base_link', 1.25)
+    sec, nsec = 1234, 567_000_001
+    msgs.fill_loads(out, sec, nsec)
+    msgs.fill_body(out, sec, nsec)
+    for j in range(model.n_wheels):
+        w = WrenchStamped()
+        w.header.frame_id = 'road'
+        w.header.stamp.sec, w.header.stamp.nanosec = sec, nsec
+        w.wrench.force.z = -float(out.force[j])
+        # CDR padding bytes are not defined: compare what a subscriber decodes.
+        assert deserialize_message(msgs.wrenches[j], WrenchStamped) == w
+        assert len(msgs.wrenches[j]) == len(serialize_message(w))
+        assert out.force[j] > 0.0
+        p = PointStamped()
+        p.header = w.header
+        p.point.x, p.point.y, p.point.z = float(out.wheel_x[j]), 1.25, float(out.wheel_y[j])
+        assert deserialize_message(msgs.points[j], PointStamped) == p
+    js = deserialize_message(msgs.joint_state, JointState)
+    assert list(js.name) == list(model.dof_names)
+    np.testing.assert_array_equal(js.position, out.x)
+    np.testing.assert_array_equal(js.velocity, out.xdot)
+    assert (js.header.stamp.sec, js.header.stamp.nanosec) == (sec, nsec)
+    od = deserialize_message(msgs.odom, Odometry)
+    assert od.pose.pose.position.x == out.cg_x and od.pose.pose.position.y == 1.25
+    assert od.twist.twist.linear.x == 17.0 and od.child_frame_id == 'base_link'
+    if 'theta' in model.dof_names:
+        theta = out.x[model.dof_names.index('theta')]
+        # REP 103: ROS pitch = -theta, a rotation about +y.
+        assert od.pose.pose.orientation.y == pytest.approx(math.sin(-theta / 2), abs=1e-15)
+        assert od.pose.pose.orientation.w == pytest.approx(math.cos(theta / 2), abs=1e-15)
+        acc = deserialize_message(msgs.accel, AccelStamped)
+        assert acc.accel.angular.y == -out.xddot[model.dof_names.index('theta')]
+    if 'x_s' in model.dof_names:
+        assert od.pose.pose.position.z == out.x[model.dof_names.index('x_s')]
+
+
+@pytest.mark.parametrize('footprint', [Footprint1D(0.2), Footprint1D(0.3, truncate=True),
+                                       Footprint2D(0.2, 0.25)])
+def test_footprint_cloud_carries_the_tyre_force(footprint):
+    model = build_model('hcm4')
+    stepper = Stepper(model, iso8608('C', length=200.0, seed=1), 20.0, 1e-3, start_x=5.0)
+    out = stepper.outputs()
+    cloud = FootprintCloud(footprint, 2, 41, 31, 'road', 0.5)
+    msg = deserialize_message(cloud.fill(out, 7, 8), PointCloud2)
+    assert [f.name for f in msg.fields] == ['x', 'y', 'load']
+    data = np.frombuffer(bytes(msg.data), dtype='<f8').reshape(-1, 3)
+    per = data.shape[0] // 2
+    for j in range(2):
+        rows = data[j * per:(j + 1) * per]
+        if isinstance(footprint, Footprint1D):
+            assert np.all(rows[:, 1] == 0.5)
+            # Trapezoid over the sampled support: the load integrates to (almost all of) F.
+            share = np.trapezoid(rows[:, 2], rows[:, 0]) / out.force[j]
+            # (the drawn support of the untruncated shape, +-2 L, holds 99 % of the load)
+            assert (0.995 if footprint.truncate else 0.93) < share < 1.001
+        np.testing.assert_allclose(rows[:, 2].max(), footprint.p0(out.force[j]), rtol=1e-12)
+        assert rows[:, 0].mean() == pytest.approx(out.wheel_x[j], abs=1e-12)

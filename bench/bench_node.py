@@ -7,9 +7,11 @@ processes from the colcon install tree (as `ros2 run` would), then
    (real-time factor, late ticks, CPU time of its own process as a share of one core, cost per
    step of integration / message building / publishing) and the wrench rate received here;
    also the process CPU time read from /proc for cross-check;
-2. lockstep: a fresh vehicle_node with use_sim_time; this script publishes /clock one step ahead
-   each time the loads of the previous step arrived, for ``--lockstep-steps`` steps, and prints the
-   simulated seconds per wall second.
+2. lockstep: a fresh vehicle_node with use_sim_time; this script publishes /clock as fast as the
+   node consumes it (the next clock value once the loads of the previous one arrived, or with a few
+   clock messages in flight), with clock steps of 1 ms and 10 ms, and prints simulated seconds per
+   wall second and the exact step count. A strict 1-ms ping-pong is bound by the DDS round trip
+   between two Python processes (about 0.4 ms here for a bare Int64 echo).
 
 Run: `make bench` or `source env.sh && python bench/bench_node.py [--seconds 60]`.
 Requires `make build` (install/). DDS stays local (env.sh: LOCALHOST, non-zero domain id).
@@ -41,8 +43,11 @@ def lock_free_domain():
     global _lock
     import fcntl
     import tempfile
+    shared = 1 + os.getuid() % 100      # env.sh's per-user default, used by unlocked shells
     for k in range(101):
         domain = 1 + (os.getpid() + k) % 101
+        if domain == shared:
+            continue
         f = open(os.path.join(tempfile.gettempdir(), f'vload_ros-dds-domain-{domain}.lock'), 'a')
         try:
             fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -93,6 +98,7 @@ def main():
     from geometry_msgs.msg import WrenchStamped
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
 
     from ros_helpers import ros_child_env
 
@@ -155,43 +161,53 @@ def main():
             print(f'  cost {key:>11}: {sum(vals) / len(vals):7.2f} us per step')
 
         # ---- lockstep
-        got = {'n': 0}
-        node.create_subscription(WrenchStamped, '/ls/contact/rear/wrench',
-                                 lambda m: got.__setitem__('n', got['n'] + 1), qos)
+        got = {'n': 0, 'last': 0}
+
+        def on_body(m):
+            # body/joint_states comes once per tick, stamped with the last step integrated: the
+            # handshake that the node consumed a clock value (the loads of every step are
+            # published on contact/*; counting them here would measure this script instead).
+            got['last'] = m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec
+        node.create_subscription(JointState, '/ls/body/joint_states', on_body, qos)
         clock = node.create_publisher(Clock, '/clock', 10)
         veh = start(os.path.join(exe, 'vehicle_node'),
                     ['-r', '__ns:=/ls', '-r', 'road/profile:=/road/profile',
                      '-r', 'road/info:=/road/info', '-p', 'use_sim_time:=true', *common], env,
                     log)
+        t_clock = [10 ** 9]
 
-        def tick(k):
-            t = 10 ** 9 + k * 10 ** 6
+        def advance(step_ns):
+            t_clock[0] += step_ns
+            t = t_clock[0]
             clock.publish(Clock(clock=Time(sec=t // 10 ** 9, nanosec=t % 10 ** 9)))
 
-        k = 0
         t_end = time.monotonic() + 30
-        while got['n'] == 0 and time.monotonic() < t_end:
-            tick(k)
-            k += 1
+        while got['last'] == 0 and time.monotonic() < t_end:
+            advance(10 ** 6)
             rclpy.spin_once(node, timeout_sec=0.01)
-        if got['n'] == 0:
-            sys.exit('no lockstep wrench within 30 s')
-        start_n, w0 = got['n'], time.monotonic()
-        c0 = cpu_seconds(veh.pid)
-        for _ in range(args.lockstep_steps):
-            k += 1
-            want = got['n'] + 1
-            tick(k)
-            while got['n'] < want:
+        if got['last'] == 0:
+            sys.exit('no lockstep joint_states within 30 s')
+        got['t0'] = got['last']
+        t_clock[0] = got['last']
+        print('lockstep with /clock (use_sim_time), driven as fast as the node consumes it:')
+        for clock_ms, window in ((1, 1), (1, 16), (10, 1), (10, 4)):
+            # `window` clock messages may be ahead of the loads received (1 = strict ping-pong).
+            step_ns = clock_ms * 10 ** 6
+            n_msgs = max(args.lockstep_steps // clock_ms, 1)
+            n0, w0, c0 = (got['last'] - got['t0']) // 10 ** 6, time.monotonic(), cpu_seconds(veh.pid)
+            sent = 0
+            while sent < n_msgs or got['last'] < t_clock[0]:
+                while sent < n_msgs and (t_clock[0] - got['last']) < window * step_ns:
+                    advance(step_ns)
+                    sent += 1
                 rclpy.spin_once(node, timeout_sec=1.0)
-        w1 = time.monotonic()
-        c1 = cpu_seconds(veh.pid)
+            w1, c1 = time.monotonic(), cpu_seconds(veh.pid)
+            steps = (got['last'] - got['t0']) // 10 ** 6 - n0
+            expected = n_msgs * clock_ms
+            print(f'  clock step {clock_ms:2d} ms, {window:2d} in flight: {steps} steps '
+                  f'(expected {expected}), {steps * 1e-3 / (w1 - w0):5.1f} x real time, '
+                  f'vehicle_node CPU {100.0 * (c1 - c0) / (w1 - w0):.0f} % of one core')
         stop(veh)
-        sim = (got['n'] - start_n) * 1e-3
-        print(f'lockstep with /clock (one step per clock message, next clock after the loads '
-              f'arrived), {got["n"] - start_n} steps:')
-        print(f'  {sim / (w1 - w0):.1f} x real time ({(got["n"] - start_n) / (w1 - w0):.0f} '
-              f'steps/s), vehicle_node CPU {100.0 * (c1 - c0) / (w1 - w0):.0f} % of one core')
     finally:
         stop(road)
         node.destroy_node()

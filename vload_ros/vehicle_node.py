@@ -19,8 +19,12 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped, PointStamped, WrenchStamped
 from nav_msgs.msg import Odometry
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import InvalidParameterValueException
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import ExternalShutdownException
+from rclpy.clock import JumpThreshold
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState, PointCloud2
@@ -40,6 +44,7 @@ ROAD_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL,
                       history=HistoryPolicy.KEEP_LAST)
 BODY_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 
 
 class VehicleNode(Node):
@@ -70,14 +75,20 @@ class VehicleNode(Node):
                               history=HistoryPolicy.KEEP_LAST)
         self._msgs = VehicleMessages(self.model, values['road_frame'], values['base_frame'],
                                      self.track_y)
-        self._wrench_pubs = [self.create_publisher(WrenchStamped, f'contact/{w}/wrench', load_qos)
+        def publisher(msg_type, topic, qos):
+            # No QoS event handlers on the per-step publishers: each one is another entity the
+            # executor re-adds to its wait set on every wake-up (1000 times a second). A subscriber
+            # with an incompatible QoS is still reported on its own side.
+            return self.create_publisher(msg_type, topic, qos, event_callbacks=NO_EVENTS)
+
+        self._wrench_pubs = [publisher(WrenchStamped, f'contact/{w}/wrench', load_qos)
                              for w in self.model.wheel_names]
-        self._point_pubs = [self.create_publisher(PointStamped, f'contact/{w}/point', load_qos)
+        self._point_pubs = [publisher(PointStamped, f'contact/{w}/point', load_qos)
                             for w in self.model.wheel_names]
-        self._joint_pub = self.create_publisher(JointState, 'body/joint_states', BODY_QOS)
-        self._accel_pub = self.create_publisher(AccelStamped, 'body/accel', BODY_QOS)
-        self._odom_pub = self.create_publisher(Odometry, 'odom', BODY_QOS)
-        self._footprint_pub = self.create_publisher(PointCloud2, 'contact/footprint', BODY_QOS)
+        self._joint_pub = publisher(JointState, 'body/joint_states', BODY_QOS)
+        self._accel_pub = publisher(AccelStamped, 'body/accel', BODY_QOS)
+        self._odom_pub = publisher(Odometry, 'odom', BODY_QOS)
+        self._footprint_pub = publisher(PointCloud2, 'contact/footprint', BODY_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', BODY_QOS)
         self._footprint = FootprintCloud(
             build_footprint(values), self.model.n_wheels, values['footprint.points'],
@@ -99,6 +110,14 @@ class VehicleNode(Node):
         self.create_subscription(DiagnosticStatus, 'road/info', self._on_road_info, ROAD_QOS)
         self._params.activate(self._apply)
         self.create_timer(1.0 / values['publish_rate'], self._on_tick)
+        if sim_time:
+            # Lockstep: also tick the moment /clock moves (a jump callback runs inside the clock
+            # update), not only when the executor next wakes for the timer; a tick that finds no
+            # whole step due does nothing, so the two never double-step.
+            self._clock_jump = self.get_clock().create_jump_callback(
+                JumpThreshold(min_forward=Duration(nanoseconds=1),
+                              min_backward=Duration(nanoseconds=-1), on_clock_change=True),
+                post_callback=lambda _jump: self._on_tick())
         self.create_timer(1.0, self._publish_diagnostics, clock=rclpy.clock.Clock(
             clock_type=rclpy.clock.ClockType.STEADY_TIME))
         self.get_logger().info(
@@ -292,6 +311,24 @@ class VehicleNode(Node):
         self._diag_pub.publish(msg)
 
 
+def make_executor(context=None):
+    """The executor of the node processes: rclpy's EventsExecutor where available.
+
+    The default SingleThreadedExecutor rebuilds its wait set in Python on every wake-up, which at
+    1 kHz costs more CPU than the whole simulation; the EventsExecutor (C++, experimental in
+    Jazzy's rclpy 7.1) dispatches callbacks from events. ``VLOAD_EXECUTOR=single`` forces the
+    classic one.
+    """
+    import os
+    if os.environ.get('VLOAD_EXECUTOR', 'events') != 'single':
+        try:
+            from rclpy.experimental import EventsExecutor
+            return EventsExecutor(context=context)
+        except ImportError:
+            pass
+    return rclpy.executors.SingleThreadedExecutor(context=context)
+
+
 def main(args=None) -> int:
     """Entry point of ``ros2 run vload_ros vehicle_node``; returns the exit code."""
     rclpy.init(args=args)
@@ -299,13 +336,19 @@ def main(args=None) -> int:
     code = 0
     try:
         node = VehicleNode()
-        rclpy.spin(node)
+        executor = make_executor()
+        executor.add_node(node)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, InvalidParameterValueException) as exc:
         # Invalid start-up parameters: one clear line instead of a traceback.
         rclpy.logging.get_logger('vehicle_node').fatal(f'cannot start: {exc}')
         code = 1
+    except RCLError:
+        # SIGINT can surface as an invalid context when its KeyboardInterrupt was swallowed.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()

@@ -60,6 +60,11 @@ class DiscreteModel:
     Gamma: np.ndarray
 
     @property
+    def step_matrix(self) -> np.ndarray:
+        """[Phi, Gamma]: s_{k+1} = step_matrix @ [s_k, y_k, y'_k, y_{k+1}, y'_{k+1}]."""
+        return np.hstack([self.Phi, self.Gamma])
+
+    @property
     def gamma_now(self) -> np.ndarray:
         """Columns of Gamma acting on [y_k, y'_k]."""
         return self.Gamma[:, :2 * self.model.n_wheels]

@@ -68,8 +68,8 @@ class StepOutputs:
 class Stepper:
     """Advance one model along one road in fixed steps of ``dt``; the nodes' integrator.
 
-    The recurrence is precomputed once (``discretize``); a step costs two small matrix-vector
-    products plus two road evaluations per tyre, with no allocation of state arrays.
+    The recurrence is precomputed once (``discretize``); a step costs one small matrix-vector
+    product plus two road evaluations per tyre, with no allocation.
     """
 
     def __init__(self, model: VehicleModel, road, speed: float, dt: float,
@@ -80,11 +80,17 @@ class Stepper:
         self.road = road
         self._outmap = OutputMap(model)
         self._offsets = np.asarray(model.wheel_offsets, dtype=float)
-        n, w = model.n_dof, model.n_wheels
-        self._state = np.zeros(2 * n)
-        self._u = np.zeros(2 * w)             # [y, y'] at the current step
-        self._u_next = np.zeros(2 * w)
-        self._xu = np.zeros(2 * n + 2 * w)    # [x, x', y, y'] scratch for the outputs
+        self._offset_list = [float(a) for a in model.wheel_offsets]
+        n2, w2 = 2 * model.n_dof, 2 * model.n_wheels
+        # One buffer z = [s, u_k, u_{k+1}] (state [x, x'], road input [y, y'] now and next), so a
+        # step is one matrix-vector product and the outputs read [s, u_k] as a contiguous view.
+        self._z = np.zeros(n2 + 2 * w2)
+        self._state = self._z[:n2]
+        self._u = self._z[n2:n2 + w2]
+        self._u_next = self._z[n2 + w2:]
+        self._xu = self._z[:n2 + w2]
+        self._next_state = np.zeros(n2)
+        self._step_matrix = np.ascontiguousarray(self.discrete.step_matrix)
         self._speed = check_speed(speed)
         self.start_x = float(start_x)
         self.reset()
@@ -145,18 +151,21 @@ class Stepper:
         return self._ref_x + self._speed * ((step - self._ref_step) * self.dt)
 
     def _eval_road(self, out: np.ndarray, front_x: float) -> None:
-        w = self.model.n_wheels
-        xs = front_x + self._offsets
-        out[:w] = self.road.elevation(xs)
-        out[w:] = self._speed * self.road.slope(xs)
+        # Scalar calls: a road evaluates one Python float faster than a small array.
+        elevation, slope = self.road.elevation, self.road.slope
+        speed, w = self._speed, len(self._offset_list)
+        for j, offset in enumerate(self._offset_list):
+            x = front_x + offset
+            out[j] = elevation(x)
+            out[w + j] = speed * slope(x)
 
     def step(self) -> None:
         """Advance the model by one step ``dt``."""
         self._eval_road(self._u_next, self._front_x(self.step_count + 1))
         if self._state.size:
-            d = self.discrete
-            self._state[:] = d.Phi @ self._state + d.gamma_now @ self._u + d.gamma_next @ self._u_next
-        self._u, self._u_next = self._u_next, self._u
+            np.dot(self._step_matrix, self._z, out=self._next_state)
+            self._state[:] = self._next_state
+        self._u[:] = self._u_next
         self.step_count += 1
 
     def outputs(self, out: StepOutputs | None = None) -> StepOutputs:
@@ -164,8 +173,6 @@ class Stepper:
         m = self.model
         n, w = m.n_dof, m.n_wheels
         xu = self._xu
-        xu[:2 * n] = self._state
-        xu[2 * n:] = self._u
         front = self._front_x(self.step_count)
         if out is None:
             out = StepOutputs(0.0, np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(w), np.zeros(w),

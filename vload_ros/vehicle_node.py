@@ -311,24 +311,6 @@ class VehicleNode(Node):
         self._diag_pub.publish(msg)
 
 
-def make_executor(context=None):
-    """The executor of the node processes: rclpy's EventsExecutor where available.
-
-    The default SingleThreadedExecutor rebuilds its wait set in Python on every wake-up, which at
-    1 kHz costs more CPU than the whole simulation; the EventsExecutor (C++, experimental in
-    Jazzy's rclpy 7.1) dispatches callbacks from events. ``VLOAD_EXECUTOR=single`` forces the
-    classic one.
-    """
-    import os
-    if os.environ.get('VLOAD_EXECUTOR', 'events') != 'single':
-        try:
-            from rclpy.experimental import EventsExecutor
-            return EventsExecutor(context=context)
-        except ImportError:
-            pass
-    return rclpy.executors.SingleThreadedExecutor(context=context)
-
-
 def main(args=None) -> int:
     """Entry point of ``ros2 run vload_ros vehicle_node``; returns the exit code."""
     rclpy.init(args=args)
@@ -336,9 +318,9 @@ def main(args=None) -> int:
     code = 0
     try:
         node = VehicleNode()
-        executor = make_executor()
-        executor.add_node(node)
-        executor.spin()
+        # rclpy's experimental EventsExecutor would cost less CPU, but in Jazzy (rclpy 7.1) its
+        # 1 kHz timer fired about once a second here: the classic executor it is.
+        rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, InvalidParameterValueException) as exc:

@@ -6,7 +6,7 @@ Examples::
     vload-road "iso8608:class=B,seed=3 + bump:height=0.08,length=3,at=500" --plot bump.png
     vload-road csv:path=measured.csv --envelope 0.2
 
-Spec grammar: see vload_ros.core.roadspec (or docs/road.md).  Analytic roads (harmonic, bump, ...)
+Spec grammar: see vload_ros.core.roadspec (or README.md, section Roads).  Analytic roads (harmonic, bump, ...)
 are sampled on [x0, x0 + length] at dx.  Errors are printed as one line, exit status 2 for bad
 arguments, 1 for a failed run.
 """
@@ -36,7 +36,7 @@ def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog='vload-road', description=__doc__.split('\n\n')[0],
                 formatter_class=argparse.RawDescriptionHelpFormatter,
                 epilog='spec: TYPE[:key=value,...][+TYPE...], types flat, harmonic, iso8608, '
-                       'bump, step, ramp, csv (see docs/road.md)')
+                       'bump, step, ramp, csv (see README.md, section Roads)')
     p.add_argument('spec', help='road spec, e.g. iso8608:class=C,seed=1')
     p.add_argument('--length', type=float, default=DEFAULT_LENGTH,
                    help=f'length of generated/sampled roads, m (default {DEFAULT_LENGTH:g})')

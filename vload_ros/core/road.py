@@ -14,7 +14,7 @@ Roads:
 
 Generators: :func:`iso8608` (random road of an ISO 8608:2016 class), :func:`harmonic`,
 :func:`bump`, :func:`step`, :func:`ramp`, :func:`flat`, :func:`from_csv` (measured profile), and
-the tyre enveloping filters :func:`envelope` / :func:`moving_average`.  See docs/road.md for the
+the tyre enveloping filters :func:`envelope` / :func:`moving_average`.  See README.md, section Roads for the
 method and references.
 """
 

@@ -1,21 +1,72 @@
 """Batch simulation: whole load histories, in memory or streamed in chunks (vload-sim).
 
 The batch path runs the same ``DiscreteModel`` recurrence as the node's ``Stepper`` (the reference
-path, ``method='step'``), vectorized over time.
+path, ``method='step'``), vectorized over time (``method='fast'``, the default).
+
+Fast path (see BENCHMARKS.md for figures)
+------------------------------------------
+The recurrence ``s_{k+1} = Phi s_k + G0 u_k + G1 u_{k+1}`` (``G0``, ``G1`` the halves of Gamma,
+``u = [y, y']`` per tyre) and the outputs ``Y_k = C s_k + D u_k`` (x, x', x'' per DOF and the
+dynamic tyre forces) are linear and time invariant, so they are evaluated in blocks of ``L``
+steps (``_BLOCK``). With ``S_b`` the state at the start of block ``b``::
+
+    Y_{bL+i} = C Phi^i S_b + sum_{j<L} H_ij u_{bL+j}                   (i = 0 .. L-1)
+    S_{b+1}  = Phi^L S_b + sum_{j<L} E_j u_{bL+j} + G1 u_{(b+1)L}
+
+with constant matrices ``H_ij`` (lower block triangular) and ``E_j``. Every output of a chunk then
+comes from ONE matrix product ``[u_bL .. u_bL+L-1, Z_b] @ H`` (BLAS), and only the block-start
+recursion, L times shorter than the run, is sequential. That recursion runs in modal
+coordinates: ``Phi = V diag(lambda) V^-1``, each mode is a first-order complex recursion with
+pole ``lambda^L`` (``scipy.signal.lfilter``, compiled); of a conjugate pair only one mode is
+computed (``s = sum 2 Re(v zeta)``), ``V^-1`` is folded into the block input matrix. If the
+eigenbasis is ill-conditioned (``cond(V) > _MODAL_COND_LIMIT``, a (nearly) defective Phi) or the
+modes do not come in exact conjugate pairs, the recursion runs instead on the complex Schur form
+``Phi^L = Q T Q^H`` (unitary Q: always well conditioned), solved by back substitution one
+triangular row at a time, each again a first-order lfilter.
+
+The road under the tyres of a ``RoadProfile`` (and of the RoadProfile parts of a
+``SuperposedRoad``) is evaluated here in a batch-only form (``_profile_eval``) that gives the same
+numbers, bit for bit, as ``RoadProfile.elevation`` / ``slope`` on arrays: the Hermite
+coefficients are computed once per grid interval a chunk touches instead of once per sample, and
+the no-op clips are skipped where the (monotonic) chainages stay inside the grid. Any other road
+is evaluated through its own ``elevation`` / ``slope``.
+
+Working memory is O(chunk_steps) (the output columns of a chunk plus a few arrays of the same
+size); ``simulate`` fills preallocated result arrays chunk by chunk.
 """
 from __future__ import annotations
 
 import dataclasses
+from functools import lru_cache
 from typing import Iterator
 
 import numpy as np
+from scipy.linalg import schur
 from scipy.signal import lfilter
 
 from .discretize import DiscreteModel, discretize
 from .models import VehicleModel
+from .road import RoadProfile, SuperposedRoad
 from .simulate import OutputMap, Stepper, check_speed
 
+#: Steps per block of the block recursion (the output matrix product costs O(L) per step, the
+#: sequential recursion O(1 / L)).
+_BLOCK = 16
+#: Rows (steps) per sub-block of the road evaluation, so its temporaries stay in cache; a multiple
+#: of _BLOCK.
+_ROAD_ROWS = 16384
+#: Blocks per output matrix product: small enough for the operands to stay in cache (and for
+#: OpenBLAS to run it on one thread, which on 2 cores was faster and steadier than two).
+_GEMM_STEPS = 7168
+#: Steps per product for the algebraic outputs (x'', Fdyn).
+_ALG_ROWS = 4096
+#: Largest condition number of the eigenvector matrix for the modal recursion; above it the Schur
+#: form is used. The modal path's deviation from the step-by-step recurrence grows like
+#: eps * cond(V) * (number of blocks over which a mode decays).
+_MODAL_COND_LIMIT = 1e3
+
 # ---------------------------------------------------------------------------------------------
+
 
 def output_columns(model: VehicleModel) -> list[str]:
     """Column names of a simulation result, in order (the vload-sim CSV/NPZ layout)."""
@@ -49,34 +100,323 @@ class SimulationResult:
         return self.data['t']
 
 
-def _modal(phi: np.ndarray):
-    """Diagonalize Phi for the modal recurrence; None if it is too ill-conditioned for it."""
-    lam, vec = np.linalg.eig(phi)
-    if np.linalg.cond(vec) > 1e6:
+# -- block recursion --------------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class _BlockPlan:
+    """Constant matrices of the block recursion of one DiscreteModel (see the module docstring).
+
+    One row of the block matrix X holds one block of L steps, input by input::
+
+        X[b] = [u_0(bL .. bL+L-1), u_1(bL .. bL+L-1), ..., Z_b (nz)]        (K = nu L + nz)
+
+    and ``(X @ H[r])[b, i]`` is state r at step bL + i, so ``X @ H`` of shape (ns, nb, L) holds
+    every state as one contiguous time series. Z_b represents the block-start state: modal
+    ``[Re zeta_1, Im zeta_1, ...]`` (one mode per conjugate pair), Schur the state S_b itself.
+    The recursion runs on S'_b = S_b - G1 u(bL) (G1 the columns of Gamma on the step-end
+    input), whose input ``X[b, :nu L] @ E`` involves the block's own inputs only (complex, as
+    interleaved real/imaginary columns, in the recursion's coordinates); H adds G1 u(bL) back.
+    """
+
+    L: int
+    ns: int                  # states (2 n)
+    nu: int                  # inputs per step (2 w)
+    nz: int                  # columns of Z
+    H: np.ndarray            # (ns, nu L + nz, L)
+    E: np.ndarray            # (nu L, 2 nr) interleaved re/im, nr recursion coordinates
+    G1: np.ndarray           # (ns, nu) the step-end input columns of Gamma
+    method: str              # 'modal', 'schur' or 'none' (no states)
+    pole: np.ndarray         # (nr,) complex: eigenvalues of Phi^L (modal) or diag(T) (schur)
+    to_rec: np.ndarray       # (nr, ns) complex: state -> recursion coordinates
+    T: np.ndarray | None     # schur: upper triangular (ns, ns)
+    Q: np.ndarray | None     # schur: unitary (ns, ns), S = Re(Q w)
+    cond: float              # condition number of the eigenvector matrix (inf if not used)
+
+
+def _interleave(m: np.ndarray) -> np.ndarray:
+    """(r, c) complex -> (c, 2 r) real with columns [Re row 0, Im row 0, Re row 1, ...]."""
+    out = np.empty((m.shape[1], 2 * m.shape[0]))
+    out[:, 0::2] = m.real.T
+    out[:, 1::2] = m.imag.T
+    return out
+
+
+def _modal_basis(phi: np.ndarray, phi_l: np.ndarray, dt: float):
+    """Modal decomposition of ``phi_l`` = Phi^L for the block recursion.
+
+    Returns the kept eigenvalues (one per conjugate pair), eigenvectors, weights (1 real mode,
+    2 pair), the matching rows of V^-1 and cond(V); None if the eigenbasis is ill-conditioned or
+    the modes are not in exact conjugate pairs. The eigenbasis is computed for the state scaled
+    as [x, x' / omega0], omega0 the geometric mean of the slowest and fastest modal frequency of
+    Phi, which conditions it much better (hcm4 preset at 1 ms: cond(V) 71 -> 5), and directly for
+    Phi^L (V diag(mu) V^-1 reproduces Phi^L to ~1e-15 instead of 3e-14 with mu = lambda^L): the
+    modal path then follows the step-by-step recurrence to ~1e-13 instead of ~5e-12.
+    """
+    n = phi.shape[0] // 2
+    with np.errstate(divide='ignore'):
+        omega = np.abs(np.log(np.linalg.eigvals(phi).astype(complex))) / dt
+    omega = omega[np.isfinite(omega) & (omega > 0)]
+    omega0 = float(np.sqrt(omega.min() * omega.max())) if omega.size else 1.0
+    scale = np.r_[np.ones(n), np.full(n, 1.0 / omega0)]
+    lam, vec_s = np.linalg.eig(scale[:, None] * phi_l / scale[None, :])
+    if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(vec_s))):
         return None
-    return lam, vec, np.linalg.inv(vec)
+    cond = float(np.linalg.cond(vec_s))
+    if not cond <= _MODAL_COND_LIMIT:
+        return None
+    vinv_s = np.linalg.inv(vec_s)
+    keep, weight = [], []
+    used = np.zeros(lam.size, dtype=bool)
+    for p in range(lam.size):
+        if used[p]:
+            continue
+        used[p] = True
+        if lam[p].imag == 0.0:
+            if np.any(vec_s[:, p].imag != 0.0):
+                return None
+            keep.append(p)
+            weight.append(1.0)
+            continue
+        # The partner must be the exact conjugate (LAPACK returns pairs so for a real Phi).
+        partner = [q for q in range(lam.size) if not used[q] and lam[q] == np.conj(lam[p])
+                   and np.array_equal(vec_s[:, q], np.conj(vec_s[:, p]))]
+        if not partner:
+            return None
+        used[partner[0]] = True
+        keep.append(p if lam[p].imag > 0 else partner[0])
+        weight.append(2.0)
+    keep = np.array(keep, dtype=np.intp)
+    # Back to the physical state: V = scale^-1 V_s, V^-1 = V_s^-1 scale.
+    vec = vec_s[:, keep] / scale[:, None]
+    vinv = vinv_s[keep] * scale[None, :]
+    return lam[keep], vec, np.array(weight), vinv, cond
 
 
-def _recurrence(d: DiscreteModel, s0: np.ndarray, forcing: np.ndarray, modal) -> np.ndarray:
-    """States s_1..s_N of s_{k+1} = Phi s_k + r_k for r_0..r_{N-1} (rows of ``forcing``)."""
-    if modal is None:
-        out = np.empty_like(forcing)
-        s = s0.copy()
-        phi = d.Phi
-        for k in range(forcing.shape[0]):
-            s = phi @ s + forcing[k]
-            out[k] = s
-        return out
-    lam, vec, vinv = modal
-    # In modal coordinates z = V^-1 s every mode is a first-order recursion z_{k+1} = lam z_k + q_k,
-    # which lfilter runs in compiled code.
-    q = forcing @ vinv.T
-    z0 = vinv @ s0
-    zs = np.empty(q.shape, dtype=complex)
-    for i, li in enumerate(lam):
-        zs[:, i], _ = lfilter([1.0], [1.0, -li], q[:, i], zi=[li * z0[i]])
-    return (zs @ vec.T).real
+@lru_cache(maxsize=32)
+def _block_plan(d: DiscreteModel, L: int = _BLOCK, force_schur: bool = False) -> _BlockPlan:
+    """Build (and cache per DiscreteModel) the block recursion matrices."""
+    model = d.model
+    ns, nu = 2 * model.n_dof, 2 * model.n_wheels
+    g0, g1 = d.gamma_now, d.gamma_next
+    powers = [np.eye(ns)]
+    for _ in range(L):
+        powers.append(d.Phi @ powers[-1])
+    # State at step bL + i from input q at step bL + j (0 <= j <= i < L):
+    #   Phi^(i-1-j) G0 [j < i] + Phi^(i-j) G1, the j = 0 term of G1 because Z holds S'_b.
+    h_u = np.zeros((ns, nu, L, L))                      # [state, q, j, i]
+    for i in range(L):
+        for j in range(i + 1):
+            blk = powers[i - j] @ g1
+            if j < i:
+                blk = blk + powers[i - 1 - j] @ g0
+            h_u[:, :, j, i] = blk
+    h_u = h_u.reshape(ns, nu * L, L)
+    # Recursion on S'_b = S_b - G1 u(bL): S'_{b+1} = Phi^L S'_b + sum_j E_j u(bL + j) with
+    # E_j = Phi^(L-1-j) G0 + Phi^(L-j) G1 (the j = 0 term of G1 from Phi^L G1 u(bL)).
+    e_s = np.zeros((ns, nu, L))                         # [state, q, j]
+    for j in range(L):
+        e_s[:, :, j] = powers[L - 1 - j] @ g0 + powers[L - j] @ g1
+    e_s = e_s.reshape(ns, nu * L)
 
+    if ns == 0:
+        empty = np.zeros((0, nu * L, L))
+        return _BlockPlan(L, ns, nu, 0, empty, np.zeros((nu * L, 0)), np.zeros((0, nu)), 'none',
+                          np.zeros(0, complex), np.zeros((0, 0), complex), None, None, np.inf)
+    modal = None if force_schur else _modal_basis(d.Phi, powers[L], d.dt)
+    if modal is not None:
+        lam, vec, weight, vinv, cond = modal
+        # s = sum_p weight_p Re(v_p zeta_p) = sum_p weight_p (Re v_p Re zeta_p - Im v_p Im zeta_p).
+        r_z = np.empty((ns, 2 * lam.size))
+        r_z[:, 0::2] = weight * vec.real
+        r_z[:, 1::2] = -weight * vec.imag
+        method, pole, to_rec, tmat, qmat = 'modal', lam, vinv, None, None
+    else:
+        tmat, qmat = schur(powers[L], output='complex')
+        cond = np.inf
+        r_z = np.eye(ns)
+        method, pole, to_rec = 'schur', np.diag(tmat).copy(), qmat.conj().T
+    nz = r_z.shape[1]
+    h_z = np.empty((ns, nz, L))
+    for i in range(L):
+        h_z[:, :, i] = powers[i] @ r_z
+    h = np.concatenate([h_u, h_z], axis=1)
+    e = _interleave(to_rec @ e_s)
+    for arr in (h, e, pole, to_rec):
+        arr.setflags(write=False)
+    return _BlockPlan(L, ns, nu, nz, h, e, g1, method, pole, to_rec, tmat, qmat, cond)
+
+
+def _first_order(pole: complex, x: np.ndarray, y_prev: complex) -> np.ndarray:
+    """y_k = pole y_{k-1} + x_k for k = 0.. with y_{-1} = y_prev (compiled, lfilter)."""
+    y, _ = lfilter(np.ones(1, dtype=complex), np.array([1.0, -pole]), x,
+                   zi=np.array([pole * y_prev]))
+    return y
+
+
+def _block_states(plan: _BlockPlan, x: np.ndarray, s0: np.ndarray) -> None:
+    """Fill Z (the last nz columns of the block matrix x) from the chunk's start state s0."""
+    L, nu, nb = plan.L, plan.nu, x.shape[0]
+    # S'_0 = s0 - G1 u(first): x[0, q L] is input q at the chunk's first step.
+    r0 = plan.to_rec @ (s0 - plan.G1 @ x[0, 0:nu * L:L])
+    if nb > 1:
+        forcing = np.empty((nb - 1, plan.E.shape[1]))
+        gemm_blocks = max(1, _GEMM_STEPS // L)
+        for b0 in range(0, nb - 1, gemm_blocks):
+            b1 = min(b0 + gemm_blocks, nb - 1)
+            np.matmul(x[b0:b1, :nu * L], plan.E, out=forcing[b0:b1])
+        forcing = forcing.view(np.complex128)        # (nb - 1, nr)
+    if plan.method == 'modal':
+        z = x[:, nu * L:].view(np.complex128)        # (nb, nr) view into x
+        z[0] = r0
+        if nb > 1:
+            for p in range(r0.size):
+                z[1:, p] = _first_order(plan.pole[p], forcing[:, p], r0[p])
+        return
+    # Schur: w_{b+1} = T w_b + Q^H e_b, back substitution from the last row of T.
+    t = plan.T
+    ns = plan.ns
+    wv = np.empty((nb, ns), dtype=complex)
+    wv[0] = r0
+    if nb > 1:
+        for i in range(ns - 1, -1, -1):
+            inp = forcing[:, i]
+            if i < ns - 1:
+                inp = inp + wv[:-1, i + 1:] @ t[i, i + 1:]
+            wv[1:, i] = _first_order(t[i, i], inp, r0[i])
+    x[:, nu * L:] = (wv @ plan.Q.T).real
+
+
+# -- road evaluation --------------------------------------------------------------------------
+
+def _node_slopes(z: np.ndarray, a: int, b: int) -> np.ndarray:
+    """``np.gradient(z)[a:b + 1]``, the RoadProfile node slopes (grid units), from a window."""
+    n = z.size
+    m = np.empty(b - a + 1)
+    ja, jb = max(a, 1), min(b, n - 2)
+    if jb >= ja:
+        # Central differences / 2 (times 0.5, exact), one-sided at the ends, as np.gradient.
+        inner = m[ja - a:jb - a + 1]
+        np.subtract(z[ja + 1:jb + 2], z[ja - 1:jb], out=inner)
+        inner *= 0.5
+    if a == 0:
+        m[0] = z[1] - z[0]
+    if b == n - 1:
+        m[-1] = z[n - 1] - z[n - 2]
+    return m
+
+
+def _profile_eval(road: RoadProfile, x: np.ndarray, y_out: np.ndarray) -> np.ndarray | None:
+    """Elevation (into ``y_out``) and slope (returned) of ``road`` at chainages ``x`` on its grid.
+
+    Bit for bit what ``road.elevation(x)`` and ``road.slope(x)`` return, for ``x`` non-decreasing
+    along its last axis (each tyre of a vehicle at speed >= 0 is one row) and inside the grid;
+    returns None (nothing written) if some x is off the grid or at its last sample, where the
+    caller uses the road's own methods. The Hermite coefficients of every grid interval the call
+    touches are computed once instead of once per sample, and the clips of the general path
+    (no-ops inside the grid) are skipped.
+    """
+    x0, z = road.x0, road.z
+    n = z.size
+    inv_dx = 1.0 / road.dx
+    u = x - x0
+    u *= inv_dx
+    # Non-decreasing along the last axis: the extremes are in the first and last column.
+    lo = float(u[..., 0].min())
+    hi = float(u[..., -1].max())
+    if not (0.0 <= lo and hi < n - 1):
+        return None
+    # 0 <= u < n - 1: i = floor(u) in [0, n - 2]. For an integer a <= u (< 2**53), u - a is
+    # exact, so t = (u - a) - floor(u - a) == u - floor(u), the road's t, bit for bit.
+    a = int(lo)
+    b = int(hi)
+    u -= a
+    fl = np.floor(u)
+    t = u
+    t -= fl
+    idx = fl.astype(np.intp)
+    m = _node_slopes(z, a, b + 1)
+    z0 = z[a:b + 1]
+    m0 = m[:-1]
+    m1 = m[1:]
+    dz = z[a + 1:b + 2] - z0
+    c2 = 3.0 * dz - 2.0 * m0 - m1
+    c3 = m0 + m1 - 2.0 * dz
+    # mode='wrap' skips the bounds error check (the indices are in range by construction).
+    g_z0 = np.take(z0, idx, mode='wrap')
+    g_m0 = np.take(m0, idx, mode='wrap')
+    g_c2 = np.take(c2, idx, mode='wrap')
+    g_c3 = np.take(c3, idx, mode='wrap')
+    # Elevation z0 + t (m0 + t (c2 + t c3)), the same operations in the same order.
+    tmp = t * g_c3
+    tmp += g_c2
+    tmp *= t
+    tmp += g_m0
+    tmp *= t
+    np.add(g_z0, tmp, out=y_out)
+    # Slope (m0 + t (2 c2 + 3 t c3)) / dx.
+    s = 3.0 * t
+    s *= g_c3
+    np.multiply(g_c2, 2.0, out=tmp)
+    s += tmp
+    s *= t
+    s += g_m0
+    s *= inv_dx
+    return s
+
+
+def _profile_eval_matches(road: RoadProfile) -> bool:
+    """True if ``_profile_eval`` reproduces ``road.elevation`` / ``slope`` here, bit for bit.
+
+    A guard against road.py changing its interpolation: probed on 64 points across the grid
+    (grid points and fractions, array path) whenever a batch run starts.
+    """
+    n = road.n
+    frac = np.array([0.0, 0.5, 0.123456789, 0.999999])
+    cells = np.unique(np.linspace(0, n - 2, 16).astype(np.intp))
+    u = np.sort((cells[:, None] + frac[None, :]).ravel())
+    x = (road.x0 + u * road.dx)[None, :]
+    x = x[:, (x[0] >= road.x0) & (x[0] < road.x_end)]
+    if x.shape[1] < 2 * 8 + 1:                  # keep clear of the road's small-array path
+        x = np.concatenate([x, x, x], axis=1)
+        x.sort(axis=1)
+    y = np.empty_like(x)
+    try:
+        s = _profile_eval(road, x, y)
+    except Exception:                            # pragma: no cover - defensive
+        return False
+    return (s is not None and np.array_equal(y, road.elevation(x))
+            and np.array_equal(s, road.slope(x)))
+
+
+def _road_evaluator(road):
+    """Return ``f(x, y_out) -> slope`` evaluating ``road`` (elevation into y_out) for a run."""
+    profiles = [road] if type(road) is RoadProfile else (
+        [p for p in road.parts if type(p) is RoadProfile] if type(road) is SuperposedRoad else [])
+    fast = {id(p) for p in profiles if _profile_eval_matches(p)}
+
+    def part_eval(part, x, y_out):
+        if id(part) in fast:
+            s = _profile_eval(part, x, y_out)
+            if s is not None:
+                return s
+        y_out[...] = part.elevation(x)
+        return part.slope(x)
+
+    if type(road) is SuperposedRoad and fast:
+        def evaluate(x, y_out):
+            # As SuperposedRoad does: zeros, then the parts added in order.
+            y_out[...] = 0.0
+            s = np.zeros(x.shape)
+            tmp = np.empty(x.shape)
+            for part in road.parts:
+                s += part_eval(part, x, tmp)
+                y_out += tmp
+            return s
+        return evaluate
+    return lambda x, y_out: part_eval(road, x, y_out)
+
+
+# -- chunks -----------------------------------------------------------------------------------
 
 def simulate_chunks(model: VehicleModel, road, speed: float, duration: float, dt: float,
                     start_x: float = 0.0, chunk_steps: int = 1 << 16,
@@ -84,47 +424,99 @@ def simulate_chunks(model: VehicleModel, road, speed: float, duration: float, dt
     """Yield the output columns in consecutive chunks of at most ``chunk_steps`` samples.
 
     The working memory is O(chunk_steps), so arbitrarily long runs can be streamed to a file.
-    ``method`` is ``fast`` (modal recurrence in compiled code) or ``step`` (the node's Stepper,
-    the reference path).
+    ``method`` is ``fast`` (block recursion in compiled code, see the module docstring) or
+    ``step`` (the node's Stepper, the reference path).
     """
     speed = check_speed(speed)
     d = discretize(model, dt)
     if not (np.isfinite(duration) and duration >= 0.0):
         raise ValueError(f'duration (s) must be >= 0 s, got {duration!r}')
+    chunk_steps = int(chunk_steps)
+    if chunk_steps < 1:
+        raise ValueError(f'chunk_steps must be >= 1, got {chunk_steps!r}')
     n_steps = int(np.floor(duration / d.dt + 1e-9))
     if method == 'step':
         yield from _chunks_stepper(model, road, speed, d.dt, start_x, n_steps, chunk_steps)
         return
     if method != 'fast':
         raise ValueError(f"method must be 'fast' or 'step', got {method!r}")
+    yield from _chunks_fast(model, road, speed, d, float(start_x), n_steps, chunk_steps,
+                            _block_plan(d))
+
+
+def _chunk_inputs(evaluate, speed: float, dt: float, start_x: float, offsets,
+                  plan: _BlockPlan, first: int, size: int):
+    """Time, tyre chainages, road inputs and the block matrix (inputs part) of one chunk.
+
+    Returns t (rows,), wx (w, rows), su (ns + nu, rows) with the road inputs [y, y'] per tyre in
+    its last nu rows (the first ns are left for the states) and x (nb, K).
+    """
+    L, ns, nu, w = plan.L, plan.ns, plan.nu, len(offsets)
+    # Blocks cover the chunk plus the first step of the next one (its start state).
+    nb = size // L + 1
+    rows = nb * L
+    t = np.arange(first, first + rows) * dt
+    # Chainages exactly as the Stepper computes them: start_x + v (k dt), + offset per tyre.
+    front = speed * t
+    front += start_x
+    wx = np.empty((w, rows))
+    for j, off in enumerate(offsets):
+        np.add(front, off, out=wx[j])
+    su = np.empty((ns + nu, rows))                # [x, x', y, y'], the OutputMap order
+    for r0 in range(0, rows, _ROAD_ROWS):
+        r1 = min(r0 + _ROAD_ROWS, rows)
+        slope = evaluate(wx[:, r0:r1], su[ns:ns + w, r0:r1])
+        np.multiply(slope, speed, out=su[ns + w:, r0:r1])
+    x = np.empty((nb, nu * L + plan.nz))
+    np.copyto(x[:, :nu * L].reshape(nb, nu, L), su[ns:].reshape(nu, nb, L).transpose(1, 0, 2))
+    return t, wx, su, x
+
+
+def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan):
     n, w = model.n_dof, model.n_wheels
+    L, ns = plan.L, plan.ns
     outmap = OutputMap(model)
-    modal = _modal(d.Phi) if n else None
-    offsets = np.asarray(model.wheel_offsets, dtype=float)
-    state = np.zeros(2 * n)
-    u_prev = None
-    for first in range(0, n_steps + 1, chunk_steps):
-        last = min(first + chunk_steps, n_steps + 1)
-        k = np.arange(first, last)
-        front = start_x + speed * (k * d.dt)
-        wx = front[:, None] + offsets[None, :]
-        u = np.empty((k.size, 2 * w))
-        u[:, :w] = road.elevation(wx)
-        u[:, w:] = speed * road.slope(wx)
-        states = np.empty((k.size, 2 * n))
-        if n:
-            if first == 0:
-                states[0] = 0.0
-                prev_u, nxt_u, s0 = u[:-1], u[1:], states[0]
-                forcing = prev_u @ d.gamma_now.T + nxt_u @ d.gamma_next.T
-                states[1:] = _recurrence(d, s0, forcing, modal)
-            else:
-                both = np.vstack([u_prev[None, :], u])
-                forcing = both[:-1] @ d.gamma_now.T + both[1:] @ d.gamma_next.T
-                states[:] = _recurrence(d, state, forcing, modal)
-            state = states[-1].copy()
-        u_prev = u[-1].copy()
-        yield _columns(model, outmap, k * d.dt, states, u, wx)
+    # x'' and Fdyn from [x, x', y, y'] (the Stepper's OutputMap), one product for both.
+    algebraic = np.vstack([outmap.accel, outmap.force])
+    offsets = [float(a) for a in model.wheel_offsets]
+    static = np.asarray(model.static_loads, dtype=float)[:, None]
+    state = np.zeros(ns)
+    total = n_steps + 1
+    gemm_blocks = max(1, _GEMM_STEPS // L)
+    evaluate = _road_evaluator(road)
+    for first in range(0, total, chunk_steps):
+        size = min(chunk_steps, total - first)
+        t, wx, su, x = _chunk_inputs(evaluate, speed, d.dt, start_x, offsets, plan, first, size)
+        nb, rows = x.shape[0], su.shape[1]
+        if ns:
+            _block_states(plan, x, state)
+            states = su[:ns].reshape(ns, nb, L)
+            for b0 in range(0, nb, gemm_blocks):
+                b1 = min(b0 + gemm_blocks, nb)
+                np.matmul(x[b0:b1], plan.H, out=states[:, b0:b1])
+            # The chunk starts from the carried state itself (exactly 0 at rest), not its
+            # reconstruction from modal coordinates.
+            su[:ns, 0] = state
+            state = su[:ns, size].copy()
+        alg = np.empty((n + w, rows))
+        for r0 in range(0, rows, _ALG_ROWS):
+            r1 = min(r0 + _ALG_ROWS, rows)
+            np.matmul(algebraic, su[:, r0:r1], out=alg[:, r0:r1])
+        ftot = alg[n:, :size] + static
+        contact = np.greater(ftot, 0.0).view(np.int8)
+        np.maximum(ftot, 0.0, out=ftot)
+        cols = {'t': t[:size]}
+        for i, dof in enumerate(model.dof_names):
+            cols[dof] = su[i, :size]
+            cols[f'{dof}_dot'] = su[n + i, :size]
+            cols[f'{dof}_ddot'] = alg[i, :size]
+        for j, wheel in enumerate(model.wheel_names):
+            cols[f'x_{wheel}'] = wx[j, :size]
+            cols[f'y_{wheel}'] = su[ns + j, :size]
+            cols[f'F_{wheel}'] = ftot[j]
+            cols[f'Fdyn_{wheel}'] = alg[n + j, :size]
+            cols[f'contact_{wheel}'] = contact[j]
+        yield cols
 
 
 def _chunks_stepper(model, road, speed, dt, start_x, n_steps, chunk_steps):
@@ -173,7 +565,20 @@ def _columns(model, outmap, t, states, u, wx) -> dict[str, np.ndarray]:
 
 def simulate(model: VehicleModel, road, speed: float, duration: float, dt: float = 1e-3,
              start_x: float = 0.0, method: str = 'fast') -> SimulationResult:
-    """Run a whole simulation in memory and return every output column."""
-    chunks = list(simulate_chunks(model, road, speed, duration, dt, start_x, method=method))
-    data = {name: np.concatenate([c[name] for c in chunks]) for name in chunks[0]}
-    return SimulationResult(model, discretize(model, dt).dt, float(speed), data)
+    """Run a whole simulation in memory and return every output column.
+
+    The result arrays are allocated once and filled chunk by chunk (peak memory: the result plus
+    one chunk).
+    """
+    d = discretize(model, dt)
+    data: dict[str, np.ndarray] = {}
+    pos = 0
+    for chunk in simulate_chunks(model, road, speed, duration, dt, start_x, method=method):
+        size = len(chunk['t'])
+        if not data:
+            total = int(np.floor(duration / d.dt + 1e-9)) + 1
+            data = {name: np.empty(total, dtype=col.dtype) for name, col in chunk.items()}
+        for name, col in chunk.items():
+            data[name][pos:pos + size] = col
+        pos += size
+    return SimulationResult(model, d.dt, float(speed), data)

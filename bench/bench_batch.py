@@ -1,0 +1,339 @@
+"""Benchmark of the batch engine (vload_ros.core.batch) against scipy.signal.lsim.
+
+HCM 4DOF (paper preset) at 20 m/s, dt = 1 ms, on an ISO 8608 class C road (seed 1). Prints the
+machine, then:
+
+* our whole ``simulate_chunks`` pipeline (road evaluation + recurrence + every output column,
+  streamed in chunks) over 1 hour (3.6 M steps), M steps/s and peak RSS;
+* ours and ``scipy.signal.lsim(..., interp=True)`` on the SAME 60 s of road, same state-space
+  system (A, B, C, D of the 14 dynamic outputs) and same input samples [y, y'] per tyre, in the
+  same process: both rates and their ratio. lsim's time excludes computing its inputs; ours
+  includes the road evaluation;
+* the largest relative difference ours vs lsim per output column (lsim holds the inputs linearly
+  between samples, we hold y with the cubic Hermite of y and y', so they differ by O((w dt)^2)),
+  and ours vs our step-by-step reference path (same discretization: rounding only);
+* both against the analytic steady state on a harmonic road at 350 rad/s
+  (vload_ros.core.frequency.harmonic_response), which shows which of the two is closer;
+* the ISO 8608 road generator (vload_ros.core.road) for 100 km at 1 cm (1e7 samples): time and
+  peak memory; and our hour on that 1 cm road.
+
+Every phase runs in its own child process, so its peak RSS (resource.getrusage ru_maxrss) is its
+own. Times are the best of several repeats (the machine may be shared). This is not a unit test.
+
+Run: ``python3 bench/bench_batch.py`` (``--quick`` for 10 min instead of 1 h and fewer repeats).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+sys.path.insert(0, str(HERE))
+
+SPEED = 20.0        # m/s
+DT = 1e-3           # s
+OMEGA = 350.0       # rad/s, harmonic validation input (the paper's 0.002 cos(350 t))
+AMPLITUDE = 0.002   # m
+
+
+def _rss_mib() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _iso_road(length: float, dx: float):
+    from vload_ros.core.roadspec import parse_road_spec
+    return parse_road_spec(f'iso8608:class=C,seed=1,length={length:g},dx={dx:g}')
+
+
+def _consume(model, road, duration: float) -> int:
+    from vload_ros.core.batch import simulate_chunks
+    n = 0
+    for chunk in simulate_chunks(model, road, SPEED, duration, DT):
+        n += len(chunk['t'])
+    return n
+
+
+def _best(fn, repeat: int):
+    times, out = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), sorted(times)[len(times) // 2], out
+
+
+def _state_space(model):
+    """(A, B, C, D) with outputs [x, x', x'', Fdyn] (the 14 dynamic columns of hcm4)."""
+    import numpy as np
+    from vload_ros.core.simulate import OutputMap
+    a, b = model.state_space()
+    n, w = model.n_dof, model.n_wheels
+    om = OutputMap(model)
+    c = np.vstack([np.eye(2 * n), om.accel[:, :2 * n], om.force[:, :2 * n]])
+    d = np.vstack([np.zeros((2 * n, 2 * w)), om.accel[:, 2 * n:], om.force[:, 2 * n:]])
+    return a, b, c, d
+
+
+def _dynamic_names(model) -> list[str]:
+    return ([f'{q}' for q in model.dof_names] + [f'{q}_dot' for q in model.dof_names]
+            + [f'{q}_ddot' for q in model.dof_names] + [f'Fdyn_{w}' for w in model.wheel_names])
+
+
+def _inputs(model, road, n_samples: int):
+    """Input samples [y per tyre, y' per tyre] at the tyres, exactly as the Stepper computes them."""
+    import numpy as np
+    k = np.arange(n_samples)
+    front = 0.0 + SPEED * (k * DT)
+    wx = front[:, None] + np.asarray(model.wheel_offsets)[None, :]
+    return np.hstack([road.elevation(wx), SPEED * road.slope(wx)])
+
+
+# -- phases (each in a child process) ---------------------------------------------------------
+
+def phase_hour(duration: float, dx: float, repeat: int) -> dict:
+    from vload_ros.core.models import build_model
+    import vload_ros.core.roadspec  # noqa: F401 - imported before the road build is timed
+    model = build_model('hcm4')
+    t0 = time.perf_counter()
+    road = _iso_road(SPEED * duration + 10.0, dx)
+    t_road = time.perf_counter() - t0
+    rss_before = _rss_mib()
+    best, median, n = _best(lambda: _consume(model, road, duration), repeat)
+    return {'duration': duration, 'dx': dx, 'samples': n, 'road_samples': road.n,
+            'road_build_s': t_road, 'best_s': best, 'median_s': median, 'repeat': repeat,
+            'rate': n / best / 1e6, 'rate_median': n / median / 1e6,
+            'rss_before_mib': rss_before, 'peak_rss_mib': _rss_mib()}
+
+
+def phase_memory(duration: float) -> dict:
+    """simulate() of the whole run in memory: every column as one array."""
+    from vload_ros.core.batch import simulate
+    from vload_ros.core.models import build_model
+    model = build_model('hcm4')
+    road = _iso_road(SPEED * duration + 10.0, 0.05)
+    rss_before = _rss_mib()
+    t0 = time.perf_counter()
+    res = simulate(model, road, SPEED, duration, DT)
+    elapsed = time.perf_counter() - t0
+    nbytes = sum(a.nbytes for a in res.data.values())
+    return {'duration': duration, 'samples': len(res.t), 'time_s': elapsed,
+            'rate': len(res.t) / elapsed / 1e6, 'result_mib': nbytes / 2 ** 20,
+            'rss_before_mib': rss_before, 'peak_rss_mib': _rss_mib()}
+
+
+def phase_compare(duration: float, repeat: int, step_duration: float) -> dict:
+    import numpy as np
+    from scipy.signal import lsim
+    from vload_ros.core.batch import simulate
+    from vload_ros.core.models import build_model
+    model = build_model('hcm4')
+    road = _iso_road(SPEED * duration + 10.0, 0.05)
+    n = int(math.floor(duration / DT + 1e-9)) + 1
+    t = np.arange(n) * DT
+    a, b, c, d = _state_space(model)
+    u = _inputs(model, road, n)
+    best_ours, med_ours, _ = _best(lambda: _consume(model, road, duration), repeat + 2)
+    best_lsim, med_lsim, (_, y_lsim, _) = _best(
+        lambda: lsim((a, b, c, d), u, t, interp=True), repeat)
+    ours = simulate(model, road, SPEED, duration, DT)
+    names = _dynamic_names(model)
+    diffs = {}
+    for j, name in enumerate(names):
+        ref = y_lsim[:, j]
+        diffs[name] = float(np.max(np.abs(ours[name] - ref)) / np.max(np.abs(ref)))
+    worst = max(diffs, key=diffs.get)
+    # Ours vs the step-by-step reference path (same discretization).
+    fast = simulate(model, road, SPEED, step_duration, DT)
+    step = simulate(model, road, SPEED, step_duration, DT, method='step')
+    step_diff = {}
+    for name in names:
+        step_diff[name] = float(np.max(np.abs(fast[name] - step[name]))
+                                / np.max(np.abs(step[name])))
+    worst_step = max(step_diff, key=step_diff.get)
+    return {'duration': duration, 'samples': n,
+            'ours_best_s': best_ours, 'ours_rate': n / best_ours / 1e6,
+            'ours_rate_median': n / med_ours / 1e6,
+            'lsim_best_s': best_lsim, 'lsim_rate': n / best_lsim / 1e6,
+            'lsim_rate_median': n / med_lsim / 1e6,
+            'ratio': best_lsim / best_ours, 'ratio_median': med_lsim / med_ours,
+            'rel_diff_lsim': diffs, 'worst_lsim': [worst, diffs[worst]],
+            'step_duration': step_duration, 'rel_diff_step': step_diff,
+            'worst_step': [worst_step, step_diff[worst_step]], 'peak_rss_mib': _rss_mib()}
+
+
+def phase_harmonic() -> dict:
+    import numpy as np
+    from scipy.signal import lsim
+    from vload_ros.core.batch import simulate
+    from vload_ros.core.frequency import harmonic_response
+    from vload_ros.core.models import build_model
+    from vload_ros.core.road import HarmonicRoad
+    model = build_model('hcm4')
+    road = HarmonicRoad(AMPLITUDE, 2.0 * math.pi * SPEED / OMEGA)
+    a, b, c, d = _state_space(model)
+    # Transients from rest decay at the slowest rate; run until they are below 1e-12.
+    slowest = float(np.min(-np.linalg.eigvals(a).real))
+    duration = 28.0 / slowest + 3.0
+    ours = simulate(model, road, SPEED, duration, DT)
+    n = len(ours.t)
+    _, y_lsim, _ = lsim((a, b, c, d), _inputs(model, road, n), ours.t, interp=True)
+    window = max(3.0, 10 * 2 * math.pi / OMEGA)
+    sel = ours.t >= ours.t[-1] - window
+    basis = np.column_stack([np.cos(OMEGA * ours.t[sel]), -np.sin(OMEGA * ours.t[sel])])
+
+    def phasor(sig):
+        coef, *_ = np.linalg.lstsq(basis, sig[sel], rcond=None)
+        return coef[0] + 1j * coef[1]
+
+    analytic = harmonic_response(model, OMEGA, AMPLITUDE, SPEED)
+    err_ours, err_lsim = {}, {}
+    for j, name in enumerate(_dynamic_names(model)):
+        z = analytic[name]
+        err_ours[name] = float(abs(phasor(ours[name]) - z) / abs(z))
+        err_lsim[name] = float(abs(phasor(y_lsim[:, j]) - z) / abs(z))
+    wo = max(err_ours, key=err_ours.get)
+    wl = max(err_lsim, key=err_lsim.get)
+    return {'omega': OMEGA, 'duration': duration, 'window': window,
+            'err_ours': err_ours, 'err_lsim': err_lsim,
+            'worst_ours': [wo, err_ours[wo]], 'worst_lsim': [wl, err_lsim[wl]],
+            'closer_everywhere': all(err_ours[k] < err_lsim[k] for k in err_ours)}
+
+
+def phase_roadgen(repeat: int) -> dict:
+    import gc
+    import tracemalloc
+    from vload_ros.core import road as R
+    length, dx = 100_000.0, 0.01
+    rss0 = _rss_mib()
+    t0 = time.perf_counter()
+    prof = R.iso8608('C', length=length, dx=dx, seed=1)
+    first = time.perf_counter() - t0
+    rss1 = _rss_mib()
+    n = prof.n
+    profile_mib = (prof.z.nbytes * 2) / 2 ** 20          # z + node slopes
+    times = [first]
+    for _ in range(repeat - 1):
+        del prof
+        gc.collect()
+        t0 = time.perf_counter()
+        prof = R.iso8608('C', length=length, dx=dx, seed=1)
+        times.append(time.perf_counter() - t0)
+    del prof
+    gc.collect()
+    tracemalloc.start()
+    prof = R.iso8608('C', length=length, dx=dx, seed=1)
+    _, traced_peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return {'length_m': length, 'dx': dx, 'samples': n, 'best_s': min(times),
+            'times_s': times, 'rss_before_mib': rss0, 'peak_rss_after_first_mib': rss1,
+            'peak_increase_mib': rss1 - rss0, 'profile_mib': profile_mib,
+            'traced_peak_mib': traced_peak / 2 ** 20}
+
+
+PHASES = {'hour': phase_hour, 'memory': phase_memory, 'compare': phase_compare,
+          'harmonic': phase_harmonic, 'roadgen': phase_roadgen}
+
+
+def _child(name: str, **kwargs) -> dict:
+    cmd = [sys.executable, str(Path(__file__).resolve()), '--phase', name, '--kwargs',
+           json.dumps(kwargs)]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        sys.stderr.write(proc.stderr)
+        raise SystemExit(f'phase {name} failed (exit {proc.returncode})')
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--quick', action='store_true', help='10 min instead of 1 h, fewer repeats')
+    ap.add_argument('--repeat', type=int, default=None, help='repeats per timing (best taken)')
+    ap.add_argument('--phase', help=argparse.SUPPRESS)
+    ap.add_argument('--kwargs', default='{}', help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.phase:
+        print(json.dumps(PHASES[args.phase](**json.loads(args.kwargs))))
+        return 0
+
+    from _machine import print_machine
+    duration = 600.0 if args.quick else 3600.0
+    repeat = args.repeat or (3 if args.quick else 5)
+    print(f'# bench_batch: {time.strftime("%Y-%m-%d %H:%M:%S %Z")}')
+    print(f'# command: {" ".join([Path(sys.executable).name] + sys.argv)}')
+    print_machine('# ')
+    print(f'# HCM 4DOF preset, ISO 8608 class C seed 1, v = {SPEED:g} m/s, dt = {DT * 1e3:g} ms')
+    print()
+
+    cmp_ = _child('compare', duration=60.0, repeat=repeat, step_duration=10.0)
+    print(f'same run, {cmp_["duration"]:g} s of road ({cmp_["samples"]} steps), dx 5 cm:')
+    print(f'  ours (simulate_chunks, road + recurrence + columns): {cmp_["ours_rate"]:.2f} M steps/s '
+          f'(best of {repeat + 2}; median {cmp_["ours_rate_median"]:.2f})')
+    print(f'  scipy.signal.lsim(interp=True), inputs given:       {cmp_["lsim_rate"]:.3f} M steps/s '
+          f'(best of {repeat}; median {cmp_["lsim_rate_median"]:.3f})')
+    print(f'  ratio ours / lsim: {cmp_["ratio"]:.1f}x (best vs best; median vs median '
+          f'{cmp_["ratio_median"]:.1f}x)')
+    name, val = cmp_['worst_lsim']
+    print(f'  max relative difference ours vs lsim (max |d| / max |lsim| per column): {val:.2e} '
+          f'({name}); this is lsim\'s linear input hold, see the harmonic check')
+    name, val = cmp_['worst_step']
+    print(f'  max relative difference ours vs our step-by-step path ({cmp_["step_duration"]:g} s): '
+          f'{val:.2e} ({name})')
+    print(f'  peak RSS of this phase: {cmp_["peak_rss_mib"]:.0f} MiB')
+    print()
+
+    har = _child('harmonic')
+    print(f'harmonic road {AMPLITUDE * 1e3:g} mm at {har["omega"]:g} rad/s, {har["duration"]:.1f} s, '
+          f'steady-state phasors over the last {har["window"]:g} s vs harmonic_response:')
+    name, val = har['worst_ours']
+    print(f'  ours (Hermite hold): max relative error {val:.2e} ({name})')
+    name, val = har['worst_lsim']
+    print(f'  lsim (linear hold):  max relative error {val:.2e} ({name})')
+    print(f'  ours closer than lsim on every output: {har["closer_everywhere"]}')
+    print()
+
+    hour = _child('hour', duration=duration, dx=0.05, repeat=repeat)
+    print(f'ours, {duration:g} s ({hour["samples"]} steps) streamed, dx 5 cm '
+          f'({hour["road_samples"]} road samples, built in {hour["road_build_s"]:.2f} s):')
+    print(f'  {hour["rate"]:.2f} M steps/s (best of {repeat}, {hour["best_s"]:.3f} s; median '
+          f'{hour["rate_median"]:.2f}); vs lsim above: {hour["rate"] / cmp_["lsim_rate"]:.1f}x '
+          f'(lsim measured on 60 s, its rate is per step)')
+    print(f'  peak RSS {hour["peak_rss_mib"]:.0f} MiB (before the runs {hour["rss_before_mib"]:.0f} MiB)')
+    print()
+
+    mem = _child('memory', duration=duration)
+    print(f'ours, simulate() of {duration:g} s in memory (all {mem["samples"]} rows of every column):')
+    print(f'  {mem["rate"]:.2f} M steps/s ({mem["time_s"]:.3f} s, one run), result '
+          f'{mem["result_mib"]:.0f} MiB, peak RSS {mem["peak_rss_mib"]:.0f} MiB (before '
+          f'{mem["rss_before_mib"]:.0f} MiB)')
+    print()
+
+    gen = _child('roadgen', repeat=3)
+    print(f'ISO 8608 generator (road.iso8608): {gen["length_m"] / 1000:g} km at {gen["dx"] * 100:g} cm, '
+          f'{gen["samples"]} samples:')
+    print(f'  {gen["best_s"]:.2f} s (best of {len(gen["times_s"])}); peak RSS increase '
+          f'{gen["peak_increase_mib"]:.0f} MiB over {gen["rss_before_mib"]:.0f} MiB (profile itself '
+          f'{gen["profile_mib"]:.0f} MiB: z + node slopes), tracemalloc peak '
+          f'{gen["traced_peak_mib"]:.0f} MiB')
+    hour1 = _child('hour', duration=duration, dx=0.01, repeat=repeat)
+    print(f'ours, {duration:g} s on a 1 cm road ({hour1["road_samples"]} samples, built in '
+          f'{hour1["road_build_s"]:.2f} s): {hour1["rate"]:.2f} M steps/s (best of {repeat}; median '
+          f'{hour1["rate_median"]:.2f}), peak RSS {hour1["peak_rss_mib"]:.0f} MiB')
+    print()
+    ok_ratio = cmp_['ratio'] >= 50.0
+    ok_rate = hour['rate'] >= 13.0
+    print(f'goal: >= 50x lsim in the same run: {"yes" if ok_ratio else "NO"} ({cmp_["ratio"]:.1f}x); '
+          f'>= 13 M steps/s over the {"hour" if duration == 3600 else "run"}: '
+          f'{"yes" if ok_rate else "NO"} ({hour["rate"]:.2f})')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,187 @@
+"""Batch fast path (block recursion) = step-by-step reference path; fallback; road evaluation.
+
+No timing here (bench/bench_batch.py measures speed).
+"""
+import math
+
+import numpy as np
+import pytest
+
+from vload_ros.core import batch
+from vload_ros.core.batch import output_columns, simulate, simulate_chunks
+from vload_ros.core.discretize import discretize
+from vload_ros.core.models import build_model
+from vload_ros.core.road import HarmonicRoad, RoadProfile, SuperposedRoad, iso8608
+from vload_ros.core.vehicles import vehicle_params
+
+from _roads import MultiSineRoad
+
+KINDS = ('hcm4', 'qcm', '1dof', 'hcm2')
+SPEED = 23.0
+DT = 1e-3
+DURATION = 6.0
+START_X = 1.0
+
+
+@pytest.fixture(scope='module')
+def rough_road():
+    # ISO 8608 class E (very poor), 5 cm grid, shorter than the run: the rear tyre starts before
+    # the first sample and the front one drives past the last, so the held ends are exercised.
+    return iso8608('E', length=120.0, dx=0.05, seed=7)
+
+
+def _chunks(model, road, chunk_steps, plan=None, duration=DURATION, dt=DT):
+    d = discretize(model, dt)
+    n_steps = int(math.floor(duration / d.dt + 1e-9))
+    if plan is None:
+        gen = simulate_chunks(model, road, SPEED, duration, dt, START_X, chunk_steps=chunk_steps)
+    else:
+        gen = batch._chunks_fast(model, road, SPEED, d, START_X, n_steps, chunk_steps, plan)
+    parts = list(gen)
+    return parts, {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
+def _assert_close(fast, ref, model, rtol):
+    assert list(fast) == output_columns(model)
+    for name in output_columns(model):
+        scale = max(float(np.max(np.abs(ref[name]))), 1e-300)
+        np.testing.assert_allclose(fast[name], ref[name], rtol=0, atol=rtol * scale,
+                                   err_msg=name)
+        assert fast[name].dtype == ref[name].dtype, name
+    for name in ('t',) + tuple(f'{p}_{w}' for w in model.wheel_names for p in ('x', 'y')):
+        np.testing.assert_array_equal(fast[name], ref[name], err_msg=name)
+
+
+@pytest.mark.parametrize('kind', KINDS)
+def test_fast_equals_step_across_chunks(kind, rough_road):
+    model = build_model(kind)
+    ref = simulate(model, rough_road, SPEED, DURATION, DT, start_x=START_X, method='step')
+    # 777 steps per chunk: not a multiple of the block length, 8 chunk boundaries.
+    parts, fast = _chunks(model, rough_road, 777)
+    assert len(parts) == 8
+    assert batch._block_plan(discretize(model, DT)).method == 'modal'
+    _assert_close(fast, ref.data, model, 1e-10)
+    # The road really excites the model (not a trivially small comparison).
+    assert np.max(np.abs(ref[f'Fdyn_{model.wheel_names[0]}'])) > 500.0
+
+
+def test_fast_equals_step_on_an_analytic_road():
+    model = build_model('hcm4')
+    road = MultiSineRoad(seed=5, rms=0.01)
+    ref = simulate(model, road, SPEED, 3.0, DT, start_x=START_X, method='step')
+    _, fast = _chunks(model, road, 1000, duration=3.0)
+    _assert_close(fast, ref.data, model, 1e-10)
+
+
+@pytest.mark.parametrize('chunk_steps', [1, 7, 16, 17, 333, 1 << 16])
+def test_chunk_size_does_not_change_the_result(chunk_steps, rough_road):
+    model = build_model('hcm4')
+    _, whole = _chunks(model, rough_road, 1 << 20, duration=2.0)
+    _, parts = _chunks(model, rough_road, chunk_steps, duration=2.0)
+    _assert_close(parts, whole, model, 1e-12)
+
+
+def test_forced_schur_fallback_equals_step(rough_road):
+    model = build_model('hcm4')
+    plan = batch._block_plan(discretize(model, DT), force_schur=True)
+    assert plan.method == 'schur'
+    ref = simulate(model, rough_road, SPEED, DURATION, DT, start_x=START_X, method='step')
+    _, fast = _chunks(model, rough_road, 777, plan=plan)
+    _assert_close(fast, ref.data, model, 1e-10)
+
+
+def test_defective_phi_takes_the_schur_path_and_equals_step(rough_road):
+    # Critical damping: A has a double eigenvalue with one eigenvector, Phi = e^{A dt} is
+    # defective, its eigenvector matrix singular to rounding.
+    p = vehicle_params('1dof')
+    model = build_model('1dof', vehicle_params('1dof', None, {'c_s': 2 * math.sqrt(p.k_s * p.m_s)}))
+    d = discretize(model, DT)
+    assert np.linalg.cond(np.linalg.eig(d.Phi)[1]) > 1e8
+    assert batch._modal_basis(d.Phi, np.linalg.matrix_power(d.Phi, batch._BLOCK), DT) is None
+    assert batch._block_plan(d).method == 'schur'
+    ref = simulate(model, rough_road, SPEED, DURATION, DT, start_x=START_X, method='step')
+    _, fast = _chunks(model, rough_road, 777)
+    _assert_close(fast, ref.data, model, 1e-10)
+
+
+def test_overdamped_real_modes(rough_road):
+    # Five times critical damping: real eigenvalues, real modes (weight 1) in the modal path.
+    p = vehicle_params('1dof')
+    model = build_model('1dof', vehicle_params('1dof', None,
+                                               {'c_s': 10 * math.sqrt(p.k_s * p.m_s)}))
+    d = discretize(model, DT)
+    assert np.all(np.linalg.eigvals(d.Phi).imag == 0.0)
+    assert batch._block_plan(d).method == 'modal'
+    ref = simulate(model, rough_road, SPEED, DURATION, DT, start_x=START_X, method='step')
+    _, fast = _chunks(model, rough_road, 777)
+    _assert_close(fast, ref.data, model, 1e-10)
+
+
+def test_static_model_and_single_sample(rough_road):
+    model = build_model('static', vehicle_params('hcm4'))
+    ref = simulate(model, rough_road, SPEED, 1.0, DT, start_x=START_X, method='step')
+    fast = simulate(model, rough_road, SPEED, 1.0, DT, start_x=START_X)
+    _assert_close(fast.data, ref.data, model, 1e-14)
+    one = simulate(build_model('hcm4'), rough_road, SPEED, 0.0, DT, start_x=START_X)
+    assert len(one.t) == 1
+    assert one['x_s'][0] == 0.0 and one['theta_dot'][0] == 0.0
+
+
+def test_other_step_sizes_and_speed_zero(rough_road):
+    model = build_model('qcm')
+    for dt, speed in ((1e-4, 20.0), (5e-3, 35.0), (1e-3, 0.0)):
+        ref = simulate(model, rough_road, speed, 0.6, dt, start_x=30.0, method='step')
+        fast = simulate(model, rough_road, speed, 0.6, dt, start_x=30.0)
+        _assert_close(fast.data, ref.data, model, 1e-10)
+
+
+# -- batch road evaluation ---------------------------------------------------------------------
+
+def _tyres(front, offsets=(0.0, -2.36)):
+    return np.vstack([front + off for off in offsets])
+
+
+@pytest.mark.parametrize('front', [
+    20.0 * (np.arange(5000, 21000) * 1e-3),          # inside the grid
+    20.0 * (np.arange(0, 3000) * 1e-3),              # rear tyre before the first sample
+    100.0 + 20.0 * (np.arange(0, 3000) * 1e-3),      # front tyre past the last sample
+    200.0 + 20.0 * (np.arange(0, 100) * 1e-3),       # both beyond the end
+    np.full(40, 33.3),                               # standing still
+    np.linspace(0.0, 119.95, 2400),                  # exactly on grid points
+])
+def test_profile_evaluation_is_bit_identical(front):
+    road = iso8608('E', length=120.0, dx=0.05, seed=7)
+    x = _tyres(front)
+    assert batch._profile_eval_matches(road)
+    y = np.empty_like(x)
+    s = batch._road_evaluator(road)(x, y)
+    np.testing.assert_array_equal(y, road.elevation(x))
+    np.testing.assert_array_equal(s, road.slope(x))
+    inside = (x.min() >= road.x0) and (x.max() < road.x_end)
+    assert (batch._profile_eval(road, x, np.empty_like(x)) is not None) == inside
+
+
+def test_small_profiles_and_superposition_are_bit_identical():
+    tiny = RoadProfile(-1.0, 0.5, [0.0, 0.01, -0.02])
+    two = RoadProfile(0.0, 1.0, [0.0, 0.03])
+    sup = SuperposedRoad([iso8608('C', length=80.0, dx=0.05, seed=2), HarmonicRoad(0.004, 3.1),
+                          tiny])
+    front = 20.0 * (np.arange(0, 4000) * 1e-3) - 3.0
+    x = _tyres(front, (0.0, -1.3, -2.6))
+    for road in (tiny, two, sup):
+        y = np.empty_like(x)
+        s = batch._road_evaluator(road)(x, y)
+        np.testing.assert_array_equal(y, road.elevation(x))
+        np.testing.assert_array_equal(s, road.slope(x))
+
+
+def test_guard_falls_back_if_the_road_interpolation_changes(monkeypatch, rough_road):
+    road = iso8608('C', length=80.0, dx=0.05, seed=2)
+    assert batch._profile_eval_matches(road)
+    original = RoadProfile.elevation
+    monkeypatch.setattr(RoadProfile, 'elevation', lambda self, x: original(self, x) * (1 + 1e-15))
+    assert not batch._profile_eval_matches(road)
+    model = build_model('qcm')
+    ref = simulate(model, road, SPEED, 1.0, DT, method='step')
+    fast = simulate(model, road, SPEED, 1.0, DT)
+    np.testing.assert_array_equal(fast['y_wheel'], ref['y_wheel'])

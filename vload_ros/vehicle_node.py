@@ -13,6 +13,7 @@ A timer on the node clock advances the model from its last simulated time to now
 from __future__ import annotations
 
 import sys
+import threading
 import time
 
 import rclpy
@@ -75,6 +76,7 @@ class VehicleNode(Node):
                               history=HistoryPolicy.KEEP_LAST)
         self._msgs = VehicleMessages(self.model, values['road_frame'], values['base_frame'],
                                      self.track_y)
+
         def publisher(msg_type, topic, qos):
             # No QoS event handlers on the per-step publishers: each one is another entity the
             # executor re-adds to its wait set on every wake-up (1000 times a second). A subscriber
@@ -108,9 +110,15 @@ class VehicleNode(Node):
         self._cost = [0.0, 0.0, 0.0, 0]
         self.create_subscription(PointCloud2, 'road/profile', self._on_road_cloud, ROAD_QOS)
         self.create_subscription(DiagnosticStatus, 'road/info', self._on_road_info, ROAD_QOS)
+        # Ticks, diagnostics, parameter changes and new roads may come from two threads: one lock
+        # keeps every tick atomic with respect to them.
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
         self._params.activate(self._apply)
-        self.create_timer(1.0 / values['publish_rate'], self._on_tick)
+        self._ticker = None
+        period = 1.0 / values['publish_rate']
         if sim_time:
+            self.create_timer(period, self._on_tick)
             # Lockstep: also tick the moment /clock moves (a jump callback runs inside the clock
             # update), not only when the executor next wakes for the timer; a tick that finds no
             # whole step due does nothing, so the two never double-step.
@@ -118,18 +126,54 @@ class VehicleNode(Node):
                 JumpThreshold(min_forward=Duration(nanoseconds=1),
                               min_backward=Duration(nanoseconds=-1), on_clock_change=True),
                 post_callback=lambda _jump: self._on_tick())
+        else:
+            # Real time: a dedicated thread ticks at publish_rate. An rclpy timer at 1 kHz costs
+            # ~0.2 ms of executor overhead per tick on a small machine (18 % of a core for an empty
+            # callback), more than the simulation and the publishing together.
+            self._ticker = threading.Thread(target=self._run_ticker, args=(period,),
+                                            name='vehicle_node_ticks', daemon=True)
         self.create_timer(1.0, self._publish_diagnostics, clock=rclpy.clock.Clock(
             clock_type=rclpy.clock.ClockType.STEADY_TIME))
         self.get_logger().info(
             f'{self.model.kind} vehicle, wheels {", ".join(self.model.wheel_names)}, '
             f'static loads {", ".join(f"{f:.1f}" for f in self.model.static_loads)} N, '
             f'dt {self.dt:g} s, speed {self._runtime.speed:g} m/s; waiting for road/profile')
+        if self._ticker is not None:
+            self._ticker.start()
+
+    def destroy_node(self) -> None:
+        """Stop the tick thread, then destroy the node."""
+        self._stop.set()
+        if self._ticker is not None and self._ticker.is_alive():
+            self._ticker.join(timeout=2.0)
+        super().destroy_node()
+
+    def _run_ticker(self, period: float) -> None:
+        deadline = time.monotonic()
+        while not self._stop.is_set():
+            deadline += period
+            delay = deadline - time.monotonic()
+            if delay > 0.0:
+                if self._stop.wait(delay):
+                    break
+            elif delay < -1.0:
+                # Suspended or starved for over a second: resume the cadence from now (the
+                # scheduler catches up the simulation, bounded by max_steps_per_tick/max_lag).
+                deadline = time.monotonic()
+            if not self.context.ok():
+                break
+            try:
+                self._on_tick()
+            except Exception as exc:  # noqa: BLE001 - the ticker must survive and say why
+                if self.context.ok():
+                    self.get_logger().error(f'tick failed: {exc!r}', throttle_duration_sec=5.0)
 
     # -- parameters ------------------------------------------------------------------------
     def _apply(self, runtime) -> None:
-        self._runtime = runtime
-        if self._stepper is not None and self._stepper.speed != runtime.speed:
-            self._stepper.set_speed(runtime.speed)
+        with self._lock:
+            self._runtime = runtime
+            if self._stepper is not None and self._stepper.speed != runtime.speed:
+                self._stepper.set_speed(runtime.speed)
 
     # -- road ------------------------------------------------------------------------------
     def _on_road_cloud(self, msg: PointCloud2) -> None:
@@ -150,7 +194,8 @@ class VehicleNode(Node):
             self._rejected_roads += 1
             self.get_logger().warning(f'{topic} message ignored: {exc}')
             return
-        self._use_road(road)
+        with self._lock:
+            self._use_road(road)
 
     def _use_road(self, road: RoadProfile) -> None:
         first = self._road is None
@@ -172,6 +217,10 @@ class VehicleNode(Node):
 
     # -- integration -----------------------------------------------------------------------
     def _on_tick(self) -> None:
+        with self._lock:
+            self._tick()
+
+    def _tick(self) -> None:
         stepper = self._stepper
         if stepper is None or self._stopped:
             return
@@ -257,6 +306,11 @@ class VehicleNode(Node):
 
     # -- diagnostics -----------------------------------------------------------------------
     def _publish_diagnostics(self) -> None:
+        with self._lock:
+            msg = self._diagnostics()
+        self._diag_pub.publish(msg)
+
+    def _diagnostics(self) -> DiagnosticArray:
         now = time.monotonic()
         cpu = time.process_time()
         last_wall, last_sim, last_steps, last_cpu = self._diag_last
@@ -308,7 +362,7 @@ class VehicleNode(Node):
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.get_clock().now().to_msg()
-        self._diag_pub.publish(msg)
+        return msg
 
 
 def main(args=None) -> int:

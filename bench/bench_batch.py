@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import resource
 import subprocess
 import sys
@@ -62,12 +61,15 @@ def _consume(model, road, duration: float) -> int:
 
 
 def _best(fn, repeat: int):
-    times, out = [], None
+    """(best wall s, median wall s, best CPU s of this process, last result) over repeats."""
+    times, cpu, out = [], [], None
     for _ in range(repeat):
+        c0 = time.process_time()
         t0 = time.perf_counter()
         out = fn()
         times.append(time.perf_counter() - t0)
-    return min(times), sorted(times)[len(times) // 2], out
+        cpu.append(time.process_time() - c0)
+    return min(times), sorted(times)[len(times) // 2], min(cpu), out
 
 
 def _state_space(model):
@@ -88,7 +90,7 @@ def _dynamic_names(model) -> list[str]:
 
 
 def _inputs(model, road, n_samples: int):
-    """Input samples [y per tyre, y' per tyre] at the tyres, exactly as the Stepper computes them."""
+    """Input samples [y per tyre, y' per tyre] under the tyres, as the Stepper computes them."""
     import numpy as np
     k = np.arange(n_samples)
     front = 0.0 + SPEED * (k * DT)
@@ -106,27 +108,32 @@ def phase_hour(duration: float, dx: float, repeat: int) -> dict:
     road = _iso_road(SPEED * duration + 10.0, dx)
     t_road = time.perf_counter() - t0
     rss_before = _rss_mib()
-    best, median, n = _best(lambda: _consume(model, road, duration), repeat)
+    best, median, cpu, n = _best(lambda: _consume(model, road, duration), repeat)
     return {'duration': duration, 'dx': dx, 'samples': n, 'road_samples': road.n,
             'road_build_s': t_road, 'best_s': best, 'median_s': median, 'repeat': repeat,
-            'rate': n / best / 1e6, 'rate_median': n / median / 1e6,
+            'rate': n / best / 1e6, 'rate_median': n / median / 1e6, 'rate_cpu': n / cpu / 1e6,
             'rss_before_mib': rss_before, 'peak_rss_mib': _rss_mib()}
 
 
-def phase_memory(duration: float) -> dict:
+def phase_memory(duration: float, repeat: int) -> dict:
     """simulate() of the whole run in memory: every column as one array."""
+    import gc
     from vload_ros.core.batch import simulate
     from vload_ros.core.models import build_model
     model = build_model('hcm4')
     road = _iso_road(SPEED * duration + 10.0, 0.05)
     rss_before = _rss_mib()
-    t0 = time.perf_counter()
-    res = simulate(model, road, SPEED, duration, DT)
-    elapsed = time.perf_counter() - t0
+    times, res = [], None
+    for _ in range(repeat):
+        res = None                               # free the previous result first
+        gc.collect()
+        t0 = time.perf_counter()
+        res = simulate(model, road, SPEED, duration, DT)
+        times.append(time.perf_counter() - t0)
     nbytes = sum(a.nbytes for a in res.data.values())
-    return {'duration': duration, 'samples': len(res.t), 'time_s': elapsed,
-            'rate': len(res.t) / elapsed / 1e6, 'result_mib': nbytes / 2 ** 20,
-            'rss_before_mib': rss_before, 'peak_rss_mib': _rss_mib()}
+    return {'duration': duration, 'samples': len(res.t), 'time_s': min(times),
+            'rate': len(res.t) / min(times) / 1e6, 'result_mib': nbytes / 2 ** 20,
+            'rss_before_mib': rss_before, 'peak_rss_mib': _rss_mib(), 'repeat': repeat}
 
 
 def phase_compare(duration: float, repeat: int, step_duration: float) -> dict:
@@ -140,8 +147,8 @@ def phase_compare(duration: float, repeat: int, step_duration: float) -> dict:
     t = np.arange(n) * DT
     a, b, c, d = _state_space(model)
     u = _inputs(model, road, n)
-    best_ours, med_ours, _ = _best(lambda: _consume(model, road, duration), repeat + 2)
-    best_lsim, med_lsim, (_, y_lsim, _) = _best(
+    best_ours, med_ours, cpu_ours, _ = _best(lambda: _consume(model, road, duration), repeat + 2)
+    best_lsim, med_lsim, cpu_lsim, (_, y_lsim, _) = _best(
         lambda: lsim((a, b, c, d), u, t, interp=True), repeat)
     ours = simulate(model, road, SPEED, duration, DT)
     names = _dynamic_names(model)
@@ -163,7 +170,9 @@ def phase_compare(duration: float, repeat: int, step_duration: float) -> dict:
             'ours_rate_median': n / med_ours / 1e6,
             'lsim_best_s': best_lsim, 'lsim_rate': n / best_lsim / 1e6,
             'lsim_rate_median': n / med_lsim / 1e6,
+            'ours_rate_cpu': n / cpu_ours / 1e6, 'lsim_rate_cpu': n / cpu_lsim / 1e6,
             'ratio': best_lsim / best_ours, 'ratio_median': med_lsim / med_ours,
+            'ratio_cpu': cpu_lsim / cpu_ours,
             'rel_diff_lsim': diffs, 'worst_lsim': [worst, diffs[worst]],
             'step_duration': step_duration, 'rel_diff_step': step_diff,
             'worst_step': [worst_step, step_diff[worst_step]], 'peak_rss_mib': _rss_mib()}
@@ -269,29 +278,33 @@ def main() -> int:
     print(f'# bench_batch: {time.strftime("%Y-%m-%d %H:%M:%S %Z")}')
     print(f'# command: {" ".join([Path(sys.executable).name] + sys.argv)}')
     print_machine('# ')
-    print(f'# HCM 4DOF preset, ISO 8608 class C seed 1, v = {SPEED:g} m/s, dt = {DT * 1e3:g} ms')
+    print(f'# HCM 4DOF preset, ISO 8608 class C seed 1, v = {SPEED:g} m/s, dt = {DT * 1e3:g} ms; '
+          'rates from wall time (best of the repeats), cpu = process CPU time')
     print()
 
     cmp_ = _child('compare', duration=60.0, repeat=repeat, step_duration=10.0)
     print(f'same run, {cmp_["duration"]:g} s of road ({cmp_["samples"]} steps), dx 5 cm:')
-    print(f'  ours (simulate_chunks, road + recurrence + columns): {cmp_["ours_rate"]:.2f} M steps/s '
-          f'(best of {repeat + 2}; median {cmp_["ours_rate_median"]:.2f})')
-    print(f'  scipy.signal.lsim(interp=True), inputs given:       {cmp_["lsim_rate"]:.3f} M steps/s '
-          f'(best of {repeat}; median {cmp_["lsim_rate_median"]:.3f})')
-    print(f'  ratio ours / lsim: {cmp_["ratio"]:.1f}x (best vs best; median vs median '
-          f'{cmp_["ratio_median"]:.1f}x)')
+    print(f'  ours, simulate_chunks (road + recurrence + columns): '
+          f'{cmp_["ours_rate"]:.2f} M steps/s (best of {repeat + 2}; median '
+          f'{cmp_["ours_rate_median"]:.2f}; cpu {cmp_["ours_rate_cpu"]:.2f})')
+    print(f'  scipy.signal.lsim(interp=True), inputs given: {cmp_["lsim_rate"]:.3f} M steps/s '
+          f'(best of {repeat}; median {cmp_["lsim_rate_median"]:.3f}; '
+          f'cpu {cmp_["lsim_rate_cpu"]:.3f})')
+    print(f'  ratio ours / lsim: {cmp_["ratio"]:.1f}x best vs best (median vs median '
+          f'{cmp_["ratio_median"]:.1f}x, cpu {cmp_["ratio_cpu"]:.1f}x)')
     name, val = cmp_['worst_lsim']
-    print(f'  max relative difference ours vs lsim (max |d| / max |lsim| per column): {val:.2e} '
-          f'({name}); this is lsim\'s linear input hold, see the harmonic check')
+    print(f'  max relative difference ours vs lsim (max |d| / max |lsim|, worst column): '
+          f'{val:.2e} ({name}): lsim\'s linear input hold, see the harmonic check')
     name, val = cmp_['worst_step']
-    print(f'  max relative difference ours vs our step-by-step path ({cmp_["step_duration"]:g} s): '
-          f'{val:.2e} ({name})')
+    print(f'  max relative difference ours vs our step-by-step path '
+          f'({cmp_["step_duration"]:g} s): {val:.2e} ({name})')
     print(f'  peak RSS of this phase: {cmp_["peak_rss_mib"]:.0f} MiB')
     print()
 
     har = _child('harmonic')
-    print(f'harmonic road {AMPLITUDE * 1e3:g} mm at {har["omega"]:g} rad/s, {har["duration"]:.1f} s, '
-          f'steady-state phasors over the last {har["window"]:g} s vs harmonic_response:')
+    print(f'harmonic road {AMPLITUDE * 1e3:g} mm at {har["omega"]:g} rad/s, '
+          f'{har["duration"]:.1f} s, steady-state phasors over the last {har["window"]:g} s vs '
+          f'harmonic_response (14 outputs):')
     name, val = har['worst_ours']
     print(f'  ours (Hermite hold): max relative error {val:.2e} ({name})')
     name, val = har['worst_lsim']
@@ -303,34 +316,36 @@ def main() -> int:
     print(f'ours, {duration:g} s ({hour["samples"]} steps) streamed, dx 5 cm '
           f'({hour["road_samples"]} road samples, built in {hour["road_build_s"]:.2f} s):')
     print(f'  {hour["rate"]:.2f} M steps/s (best of {repeat}, {hour["best_s"]:.3f} s; median '
-          f'{hour["rate_median"]:.2f}); vs lsim above: {hour["rate"] / cmp_["lsim_rate"]:.1f}x '
-          f'(lsim measured on 60 s, its rate is per step)')
-    print(f'  peak RSS {hour["peak_rss_mib"]:.0f} MiB (before the runs {hour["rss_before_mib"]:.0f} MiB)')
+          f'{hour["rate_median"]:.2f}; cpu {hour["rate_cpu"]:.2f}); '
+          f'{hour["rate"] / cmp_["lsim_rate"]:.1f}x the lsim rate above (measured on 60 s)')
+    print(f'  peak RSS {hour["peak_rss_mib"]:.0f} MiB (before the runs '
+          f'{hour["rss_before_mib"]:.0f} MiB)')
     print()
 
-    mem = _child('memory', duration=duration)
-    print(f'ours, simulate() of {duration:g} s in memory (all {mem["samples"]} rows of every column):')
-    print(f'  {mem["rate"]:.2f} M steps/s ({mem["time_s"]:.3f} s, one run), result '
-          f'{mem["result_mib"]:.0f} MiB, peak RSS {mem["peak_rss_mib"]:.0f} MiB (before '
+    mem = _child('memory', duration=duration, repeat=min(repeat, 3))
+    print(f'ours, simulate() of {duration:g} s in memory (every column, {mem["samples"]} rows):')
+    print(f'  {mem["rate"]:.2f} M steps/s ({mem["time_s"]:.3f} s, best of {mem["repeat"]}), '
+          f'result {mem["result_mib"]:.0f} MiB, peak RSS {mem["peak_rss_mib"]:.0f} MiB (before '
           f'{mem["rss_before_mib"]:.0f} MiB)')
     print()
 
     gen = _child('roadgen', repeat=3)
-    print(f'ISO 8608 generator (road.iso8608): {gen["length_m"] / 1000:g} km at {gen["dx"] * 100:g} cm, '
-          f'{gen["samples"]} samples:')
+    print(f'ISO 8608 generator (road.iso8608): {gen["length_m"] / 1000:g} km at '
+          f'{gen["dx"] * 100:g} cm, {gen["samples"]} samples:')
     print(f'  {gen["best_s"]:.2f} s (best of {len(gen["times_s"])}); peak RSS increase '
-          f'{gen["peak_increase_mib"]:.0f} MiB over {gen["rss_before_mib"]:.0f} MiB (profile itself '
-          f'{gen["profile_mib"]:.0f} MiB: z + node slopes), tracemalloc peak '
+          f'{gen["peak_increase_mib"]:.0f} MiB over {gen["rss_before_mib"]:.0f} MiB (the profile '
+          f'itself {gen["profile_mib"]:.0f} MiB: z + node slopes); tracemalloc peak '
           f'{gen["traced_peak_mib"]:.0f} MiB')
     hour1 = _child('hour', duration=duration, dx=0.01, repeat=repeat)
     print(f'ours, {duration:g} s on a 1 cm road ({hour1["road_samples"]} samples, built in '
-          f'{hour1["road_build_s"]:.2f} s): {hour1["rate"]:.2f} M steps/s (best of {repeat}; median '
-          f'{hour1["rate_median"]:.2f}), peak RSS {hour1["peak_rss_mib"]:.0f} MiB')
+          f'{hour1["road_build_s"]:.2f} s): {hour1["rate"]:.2f} M steps/s (best of {repeat}; '
+          f'median {hour1["rate_median"]:.2f}; cpu {hour1["rate_cpu"]:.2f}), peak RSS '
+          f'{hour1["peak_rss_mib"]:.0f} MiB')
     print()
     ok_ratio = cmp_['ratio'] >= 50.0
     ok_rate = hour['rate'] >= 13.0
-    print(f'goal: >= 50x lsim in the same run: {"yes" if ok_ratio else "NO"} ({cmp_["ratio"]:.1f}x); '
-          f'>= 13 M steps/s over the {"hour" if duration == 3600 else "run"}: '
+    print(f'goal: >= 50x lsim in the same run: {"yes" if ok_ratio else "NO"} '
+          f'({cmp_["ratio"]:.1f}x); >= 13 M steps/s over {duration:g} s: '
           f'{"yes" if ok_rate else "NO"} ({hour["rate"]:.2f})')
     return 0
 

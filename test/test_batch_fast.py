@@ -94,7 +94,8 @@ def test_defective_phi_takes_the_schur_path_and_equals_step(rough_road):
     # Critical damping: A has a double eigenvalue with one eigenvector, Phi = e^{A dt} is
     # defective, its eigenvector matrix singular to rounding.
     p = vehicle_params('1dof')
-    model = build_model('1dof', vehicle_params('1dof', None, {'c_s': 2 * math.sqrt(p.k_s * p.m_s)}))
+    critical = 2 * math.sqrt(p.k_s * p.m_s)
+    model = build_model('1dof', vehicle_params('1dof', None, {'c_s': critical}))
     d = discretize(model, DT)
     assert np.linalg.cond(np.linalg.eig(d.Phi)[1]) > 1e8
     assert batch._modal_basis(d.Phi, np.linalg.matrix_power(d.Phi, batch._BLOCK), DT) is None
@@ -105,7 +106,7 @@ def test_defective_phi_takes_the_schur_path_and_equals_step(rough_road):
 
 
 def test_overdamped_real_modes(rough_road):
-    # Five times critical damping: real eigenvalues, real modes (weight 1) in the modal path.
+    # Five times the critical damping: real eigenvalues, real modes (weight 1), modal path.
     p = vehicle_params('1dof')
     model = build_model('1dof', vehicle_params('1dof', None,
                                                {'c_s': 10 * math.sqrt(p.k_s * p.m_s)}))
@@ -157,8 +158,10 @@ def test_profile_evaluation_is_bit_identical(front):
     s = batch._road_evaluator(road)(x, y)
     np.testing.assert_array_equal(y, road.elevation(x))
     np.testing.assert_array_equal(s, road.slope(x))
-    inside = (x.min() >= road.x0) and (x.max() < road.x_end)
-    assert (batch._profile_eval(road, x, np.empty_like(x)) is not None) == inside
+    y2 = np.empty_like(x)
+    s2 = batch._profile_eval(road, x, y2)
+    np.testing.assert_array_equal(y2, y)
+    np.testing.assert_array_equal(s2, s)
 
 
 def test_small_profiles_and_superposition_are_bit_identical():

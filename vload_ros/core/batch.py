@@ -1,38 +1,48 @@
 """Batch simulation: whole load histories, in memory or streamed in chunks (vload-sim).
 
 The batch path runs the same ``DiscreteModel`` recurrence as the node's ``Stepper`` (the reference
-path, ``method='step'``), vectorized over time (``method='fast'``, the default).
+path, ``method='step'``), vectorized over time (``method='fast'``, the default); the two agree to
+rounding (test/test_batch_fast.py: 1e-10 of each column's range, ~1e-13 in practice).
 
-Fast path (see BENCHMARKS.md for figures)
-------------------------------------------
-The recurrence ``s_{k+1} = Phi s_k + G0 u_k + G1 u_{k+1}`` (``G0``, ``G1`` the halves of Gamma,
-``u = [y, y']`` per tyre) and the outputs ``Y_k = C s_k + D u_k`` (x, x', x'' per DOF and the
-dynamic tyre forces) are linear and time invariant, so they are evaluated in blocks of ``L``
-steps (``_BLOCK``). With ``S_b`` the state at the start of block ``b``::
+Fast path (figures in BENCHMARKS.md)
+------------------------------------
+The recurrence ``s_{k+1} = Phi s_k + G0 u_k + G1 u_{k+1}`` (``G0``, ``G1`` the halves of Gamma
+acting on the step's start and end inputs, ``u = [y, y']`` per tyre) is linear and time
+invariant, so it is evaluated in blocks of ``L = _BLOCK`` steps. With ``S'_b = S_b - G1 u_{bL}``
+(``S_b`` the state at the start of block b)::
 
-    Y_{bL+i} = C Phi^i S_b + sum_{j<L} H_ij u_{bL+j}                   (i = 0 .. L-1)
-    S_{b+1}  = Phi^L S_b + sum_{j<L} E_j u_{bL+j} + G1 u_{(b+1)L}
+    s_{bL+i} = Phi^i S'_b + sum_{j<=i} H_ij u_{bL+j}                   (i = 0 .. L-1)
+    S'_{b+1} = Phi^L S'_b + sum_{j<L}  E_j  u_{bL+j}
 
-with constant matrices ``H_ij`` (lower block triangular) and ``E_j``. Every output of a chunk then
-comes from ONE matrix product ``[u_bL .. u_bL+L-1, Z_b] @ H`` (BLAS), and only the block-start
-recursion, L times shorter than the run, is sequential. That recursion runs in modal
-coordinates: ``Phi = V diag(lambda) V^-1``, each mode is a first-order complex recursion with
-pole ``lambda^L`` (``scipy.signal.lfilter``, compiled); of a conjugate pair only one mode is
-computed (``s = sum 2 Re(v zeta)``), ``V^-1`` is folded into the block input matrix. If the
-eigenbasis is ill-conditioned (``cond(V) > _MODAL_COND_LIMIT``, a (nearly) defective Phi) or the
-modes do not come in exact conjugate pairs, the recursion runs instead on the complex Schur form
-``Phi^L = Q T Q^H`` (unitary Q: always well conditioned), solved by back substitution one
-triangular row at a time, each again a first-order lfilter.
+with constant matrices ``H_ij``, ``E_j`` (``_block_plan``). Every state of a chunk then comes
+from one batched matrix product ``[u_0(block), u_1(block), ..., Z_b] @ H`` (BLAS, written so that
+each state is one contiguous time series), and only the block-start recursion, L times shorter
+than the run, is sequential. x'' and the tyre forces are one more product, of the Stepper's own
+``OutputMap`` matrices with ``[x, x', y, y']``.
+
+The block-start recursion runs in modal coordinates, ``Phi^L = V diag(mu) V^-1``: every mode is
+a first-order complex recursion (``scipy.signal.lfilter``, compiled); of a conjugate pair only
+one mode is computed (``S' = sum 2 Re(v zeta)``) and ``V^-1`` is folded into ``E``. The basis is
+computed for the state scaled as [x, x' / omega0], which keeps it well conditioned (``cond(V)``
+of the presets <= 5.2 at 1 ms). If it is ill-conditioned anyway (``cond(V) > _MODAL_COND_LIMIT``,
+a (nearly) defective Phi, e.g. critical damping) or the modes are not exact conjugate pairs, the
+recursion runs on the complex Schur form ``Phi^L = Q T Q^H`` instead (unitary Q, always well
+conditioned), by back substitution one triangular row at a time, each again a first-order
+lfilter (about 3x slower than the modal recursion, still a small part of a step's cost).
 
 The road under the tyres of a ``RoadProfile`` (and of the RoadProfile parts of a
 ``SuperposedRoad``) is evaluated here in a batch-only form (``_profile_eval``) that gives the same
-numbers, bit for bit, as ``RoadProfile.elevation`` / ``slope`` on arrays: the Hermite
-coefficients are computed once per grid interval a chunk touches instead of once per sample, and
-the no-op clips are skipped where the (monotonic) chainages stay inside the grid. Any other road
-is evaluated through its own ``elevation`` / ``slope``.
+numbers, bit for bit, as ``RoadProfile.elevation`` / ``slope``: the Hermite coefficients are
+computed once per grid interval a chunk touches instead of once per sample, and the clips of the
+general path (no-ops on the grid) are skipped; off the grid the road's own methods are used. A
+probe at the start of every run checks the bit-identity against the road's methods and falls back
+to them if road.py's interpolation changed. Any other road is evaluated by its own methods.
 
-Working memory is O(chunk_steps) (the output columns of a chunk plus a few arrays of the same
-size); ``simulate`` fills preallocated result arrays chunk by chunk.
+Working memory is O(chunk_steps): the output columns of a chunk are views of a few chunk-sized
+arrays, plus the block matrix (about 5 values per step) and the road temporaries of one
+``_ROAD_ROWS`` sub-block; ``simulate`` fills preallocated result arrays chunk by chunk. Every BLAS
+call is sized to run on one thread (on this 2-core machine two BLAS threads were slower and, with
+their busy-waiting, took the core the rest of the pipeline needed).
 """
 from __future__ import annotations
 
@@ -305,15 +315,14 @@ def _node_slopes(z: np.ndarray, a: int, b: int) -> np.ndarray:
     return m
 
 
-def _profile_eval(road: RoadProfile, x: np.ndarray, y_out: np.ndarray) -> np.ndarray | None:
-    """Elevation (into ``y_out``) and slope (returned) of ``road`` at chainages ``x`` on its grid.
+def _profile_eval(road: RoadProfile, x: np.ndarray, y_out: np.ndarray) -> np.ndarray:
+    """Elevation (into ``y_out``) and slope (returned) of ``road`` at chainages ``x`` (w, r).
 
     Bit for bit what ``road.elevation(x)`` and ``road.slope(x)`` return, for ``x`` non-decreasing
-    along its last axis (each tyre of a vehicle at speed >= 0 is one row) and inside the grid;
-    returns None (nothing written) if some x is off the grid or at its last sample, where the
-    caller uses the road's own methods. The Hermite coefficients of every grid interval the call
-    touches are computed once instead of once per sample, and the clips of the general path
-    (no-ops inside the grid) are skipped.
+    along its last axis (each tyre of a vehicle at speed >= 0 is one row). On the grid the Hermite
+    coefficients of every interval the call touches are computed once instead of once per sample,
+    and the clips of the general path (no-ops there) are skipped; the columns where a tyre is off
+    the grid or at its last sample are left to the road's own methods.
     """
     x0, z = road.x0, road.z
     n = z.size
@@ -321,10 +330,20 @@ def _profile_eval(road: RoadProfile, x: np.ndarray, y_out: np.ndarray) -> np.nda
     u = x - x0
     u *= inv_dx
     # Non-decreasing along the last axis: the extremes are in the first and last column.
-    lo = float(u[..., 0].min())
-    hi = float(u[..., -1].max())
+    lo = float(u[:, 0].min())
+    hi = float(u[:, -1].max())
     if not (0.0 <= lo and hi < n - 1):
-        return None
+        # Columns [c0, c1) have every tyre on the grid (0 <= u < n - 1).
+        c0 = max(int(np.searchsorted(row, 0.0, 'left')) for row in u)
+        c1 = min(int(np.searchsorted(row, n - 1, 'left')) for row in u)
+        s = np.empty(x.shape)
+        for a, b in ((0, c0), (c1, x.shape[1])):
+            if b > a:
+                y_out[:, a:b] = road.elevation(x[:, a:b])
+                s[:, a:b] = road.slope(x[:, a:b])
+        if c1 > c0:
+            s[:, c0:c1] = _profile_eval(road, x[:, c0:c1], y_out[:, c0:c1])
+        return s
     # 0 <= u < n - 1: i = floor(u) in [0, n - 2]. For an integer a <= u (< 2**53), u - a is
     # exact, so t = (u - a) - floor(u - a) == u - floor(u), the road's t, bit for bit.
     a = int(lo)
@@ -367,25 +386,29 @@ def _profile_eval(road: RoadProfile, x: np.ndarray, y_out: np.ndarray) -> np.nda
 def _profile_eval_matches(road: RoadProfile) -> bool:
     """True if ``_profile_eval`` reproduces ``road.elevation`` / ``slope`` here, bit for bit.
 
-    A guard against road.py changing its interpolation: probed on 64 points across the grid
-    (grid points and fractions, array path) whenever a batch run starts.
+    A guard against road.py changing its interpolation, checked whenever a batch run starts: 2 x
+    24 points (grid points and fractions) in short windows at the start, middle and end of the
+    grid, so that the probe costs microseconds whatever the road's length.
     """
     n = road.n
-    frac = np.array([0.0, 0.5, 0.123456789, 0.999999])
-    cells = np.unique(np.linspace(0, n - 2, 16).astype(np.intp))
-    u = np.sort((cells[:, None] + frac[None, :]).ravel())
-    x = (road.x0 + u * road.dx)[None, :]
-    x = x[:, (x[0] >= road.x0) & (x[0] < road.x_end)]
-    if x.shape[1] < 2 * 8 + 1:                  # keep clear of the road's small-array path
-        x = np.concatenate([x, x, x], axis=1)
-        x.sort(axis=1)
-    y = np.empty_like(x)
-    try:
-        s = _profile_eval(road, x, y)
-    except Exception:                            # pragma: no cover - defensive
-        return False
-    return (s is not None and np.array_equal(y, road.elevation(x))
-            and np.array_equal(s, road.slope(x)))
+    frac = np.array([0.0, 0.123456789, 0.5, 0.75, 0.999999, 0.3])
+    for first in sorted({0, max(0, n // 2 - 2), max(0, n - 5)}):
+        cells = np.arange(first, min(first + 4, n - 1))
+        u = np.sort((cells[:, None] + frac[None, :]).ravel())
+        x = road.x0 + u * road.dx
+        x = np.vstack([x, x])[:, (x >= road.x0) & (x < road.x_end)]
+        if x.shape[1] < 5:
+            continue
+        y = np.empty_like(x)
+        try:
+            s = _profile_eval(road, x, y)
+        except Exception:                        # pragma: no cover - defensive
+            return False
+        # (2 x >= 5 points: the road's array path, not its few-wheel scalar path.)
+        if not (np.array_equal(y, road.elevation(x))
+                and np.array_equal(s, road.slope(x))):
+            return False
+    return True
 
 
 def _road_evaluator(road):
@@ -396,9 +419,7 @@ def _road_evaluator(road):
 
     def part_eval(part, x, y_out):
         if id(part) in fast:
-            s = _profile_eval(part, x, y_out)
-            if s is not None:
-                return s
+            return _profile_eval(part, x, y_out)
         y_out[...] = part.elevation(x)
         return part.slope(x)
 
@@ -445,11 +466,12 @@ def simulate_chunks(model: VehicleModel, road, speed: float, duration: float, dt
 
 
 def _chunk_inputs(evaluate, speed: float, dt: float, start_x: float, offsets,
-                  plan: _BlockPlan, first: int, size: int):
+                  plan: _BlockPlan, first: int, size: int, xbuf: np.ndarray):
     """Time, tyre chainages, road inputs and the block matrix (inputs part) of one chunk.
 
     Returns t (rows,), wx (w, rows), su (ns + nu, rows) with the road inputs [y, y'] per tyre in
-    its last nu rows (the first ns are left for the states) and x (nb, K).
+    its last nu rows (the first ns are left for the states) and x (nb, K), a view of ``xbuf``
+    (reused from chunk to chunk: it is not part of the output).
     """
     L, ns, nu, w = plan.L, plan.ns, plan.nu, len(offsets)
     # Blocks cover the chunk plus the first step of the next one (its start state).
@@ -467,8 +489,10 @@ def _chunk_inputs(evaluate, speed: float, dt: float, start_x: float, offsets,
         r1 = min(r0 + _ROAD_ROWS, rows)
         slope = evaluate(wx[:, r0:r1], su[ns:ns + w, r0:r1])
         np.multiply(slope, speed, out=su[ns + w:, r0:r1])
-    x = np.empty((nb, nu * L + plan.nz))
-    np.copyto(x[:, :nu * L].reshape(nb, nu, L), su[ns:].reshape(nu, nb, L).transpose(1, 0, 2))
+    x = xbuf[:nb]
+    if ns:
+        np.copyto(x[:, :nu * L].reshape(nb, nu, L),
+                  su[ns:].reshape(nu, nb, L).transpose(1, 0, 2))
     return t, wx, su, x
 
 
@@ -484,9 +508,11 @@ def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan):
     total = n_steps + 1
     gemm_blocks = max(1, _GEMM_STEPS // L)
     evaluate = _road_evaluator(road)
+    xbuf = np.empty((min(chunk_steps, total) // L + 1, plan.nu * L + plan.nz))
     for first in range(0, total, chunk_steps):
         size = min(chunk_steps, total - first)
-        t, wx, su, x = _chunk_inputs(evaluate, speed, d.dt, start_x, offsets, plan, first, size)
+        t, wx, su, x = _chunk_inputs(evaluate, speed, d.dt, start_x, offsets, plan, first, size,
+                                     xbuf)
         nb, rows = x.shape[0], su.shape[1]
         if ns:
             _block_states(plan, x, state)

@@ -22,7 +22,8 @@
     # lag behind the clock beyond which steps are skipped [s] (read-only)
     max_lag: 1.0
     # at the end of the road: stop, or wrap to its start; one of stop, wrap
-    end_of_road: 'stop'
+    # (wrap here: make run keeps driving; ISO 8608 roads are periodic, so the lap is seamless)
+    end_of_road: 'wrap'
     # history depth of the reliable load topics [-] (read-only)
     qos_depth: 1000
     # frame of the road (contact wrenches, points, odom) (read-only)

@@ -27,7 +27,7 @@ def test_node_starts_from_the_config_file(make_node):
     assert node.get_parameter('model').value == 'hcm4'
     assert node.get_parameter('speed').value == 12.5
     assert node.get_parameter('vehicle.m_s').value == 1200.0
-    assert node.get_parameter('end_of_road').value == 'stop'
+    assert node.get_parameter('end_of_road').value == 'wrap'
 
 
 def test_readme_documents_every_parameter():

@@ -218,3 +218,42 @@ def test_diagnostics_report(make_node, ros_executor, road):
     keys = {kv.key for kv in diags.msgs[-1].status[0].values}
     assert {'real_time_factor', 'step_rate_hz', 'late_ticks', 'lift_off_events',
             'road_left_m'} <= keys
+
+
+def test_end_of_road_wrap_continues_and_stop_stops(make_node, ros_executor):
+    helper = make_node('test_helper')
+    source = RoadSource(helper)
+    clock_pub = helper.create_publisher(Clock, '/clock', 10)
+    points = Recorder(helper, PointStamped, 'contact/wheel/point')
+    node = vehicle(make_node, ('use_sim_time', True), ('model', 'qcm'), ('speed', 20.0),
+                   ('start_x', 5.0), ('end_of_road', 'wrap'))
+    source.publish(iso8608('C', length=10.0, dx=0.05, seed=1), 1)
+
+    def tick(t_ns):
+        clock_pub.publish(Clock(clock=Time(sec=t_ns // 10 ** 9, nanosec=t_ns % 10 ** 9)))
+    t = 10 ** 9
+    while not points.msgs and t < 1.5 * 10 ** 9:
+        tick(t)
+        spin_until(ros_executor, lambda: bool(points.msgs), timeout_s=0.05)
+        t += MS
+    for _ in range(40):                  # 40 x 10 ms at 20 m/s = 8 m: past the end at 10 m
+        t += 10 * MS
+        tick(t)
+        n = len(points.msgs)
+        assert spin_until(ros_executor, lambda: len(points.msgs) >= n + 10, timeout_s=5)
+    x = np.array([m.point.x for m in points.msgs])
+    assert x.max() <= 10.0 + 1e-9 and np.any(np.diff(x) < 0)   # wrapped back by one length
+    steps = np.diff(x)
+    np.testing.assert_allclose(steps[steps > 0], 0.02, rtol=1e-9)
+    np.testing.assert_allclose(steps[steps < 0], 0.02 - 10.0, rtol=1e-9)
+    assert node.set_parameters([Parameter('end_of_road', value='stop')])[0].successful
+    for _ in range(60):                  # now it stops at the end of the road
+        t += 10 * MS
+        tick(t)
+        spin_until(ros_executor, lambda: False, timeout_s=0.01)
+    n = len(points.msgs)
+    for _ in range(20):
+        t += 10 * MS
+        tick(t)
+        spin_until(ros_executor, lambda: False, timeout_s=0.01)
+    assert len(points.msgs) == n and points.msgs[-1].point.x > 10.0 - 0.02

@@ -32,6 +32,7 @@ from sensor_msgs.msg import JointState, PointCloud2
 
 from .core.clock import StepScheduler, TickKind
 from .core.models import build_model
+from .core.periodic import PeriodicRoad
 from .core.road import RoadProfile
 from .core.simulate import Stepper
 from .core.vehicles import vehicle_params
@@ -103,6 +104,7 @@ class VehicleNode(Node):
         self._contact_prev = None
         self._stopped = False
         self._lift_offs = [0] * self.model.n_wheels
+        self._laps = 0
         self._rejected_roads = 0
         self._diag_last = (time.monotonic(), None, 0, time.process_time())
         # Seconds spent in integration, message building, publishing; and steps, since the last
@@ -171,9 +173,14 @@ class VehicleNode(Node):
     # -- parameters ------------------------------------------------------------------------
     def _apply(self, runtime) -> None:
         with self._lock:
+            old = getattr(self, '_runtime', None)
             self._runtime = runtime
-            if self._stepper is not None and self._stepper.speed != runtime.speed:
+            if self._stepper is None:
+                return
+            if self._stepper.speed != runtime.speed:
                 self._stepper.set_speed(runtime.speed)
+            if old is not None and old.end_of_road != runtime.end_of_road:
+                self._stepper.set_road(self._driven_road())
 
     # -- road ------------------------------------------------------------------------------
     def _on_road_cloud(self, msg: PointCloud2) -> None:
@@ -197,16 +204,24 @@ class VehicleNode(Node):
         with self._lock:
             self._use_road(road)
 
+    def _driven_road(self):
+        # With wrap the tyres drive the periodic continuation, so the rear tyre sees the end of
+        # the previous lap when the front one has wrapped (seamless on ISO 8608 roads).
+        if self._runtime.end_of_road == 'wrap':
+            return PeriodicRoad(self._road)
+        return self._road
+
     def _use_road(self, road: RoadProfile) -> None:
         first = self._road is None
         self._road = road
         if first:
-            self._stepper = Stepper(self.model, road, self._runtime.speed, self.dt, self.start_x)
+            self._stepper = Stepper(self.model, self._driven_road(), self._runtime.speed, self.dt,
+                                    self.start_x)
             self._out = self._stepper.outputs()
             self._contact_prev = self._out.contact.copy()
             self._scheduler.restart()
         else:
-            self._stepper.set_road(road)
+            self._stepper.set_road(self._driven_road())
             if self._stopped:
                 # Stopped at the end of the old road: start afresh at start_x on the new one.
                 self._stopped = False
@@ -243,24 +258,28 @@ class VehicleNode(Node):
         t_ns = self._scheduler.sim_time_ns - plan.steps * self._scheduler.dt_ns
         perf = time.perf_counter
         cost = self._cost
+        published = None
         for _ in range(plan.steps):
             t_a = perf()
             stepper.step()
             cost[0] += perf() - t_a
             t_ns += self._scheduler.dt_ns
-            self._publish_loads(t_ns)
+            # Past the end: wrap the chainage first (published chainages stay on the road), or
+            # stop without publishing a state beyond it.
             if self._end_of_road():
                 break
-        self._publish_body(t_ns)
+            self._publish_loads(t_ns)
+            published = t_ns
+        if published is not None:
+            self._publish_body(published)
 
     def _end_of_road(self) -> bool:
         road, stepper = self._road, self._stepper
         if stepper.front_x() <= road.x_end:
             return False
         if self._runtime.end_of_road == 'wrap':
-            base = -float(self.model.wheel_offsets[-1])
-            stepper.relocate(road.x_start + base + (stepper.front_x() - road.x_end))
-            self.get_logger().info('end of road: wrapped to its start')
+            stepper.relocate(stepper.front_x() - (road.x_end - road.x_start))
+            self._laps += 1
             return False
         self._stopped = True
         self.get_logger().warning('end of road reached: vehicle stopped (end_of_road=stop)')
@@ -347,6 +366,7 @@ class VehicleNode(Node):
             'skipped_steps': str(self._scheduler.skipped_steps),
             'clock_resets': str(self._scheduler.resets),
             'lift_off_events': str(sum(self._lift_offs)),
+            'road_laps': str(self._laps),
             'road_left_m': f'{left:.3f}',
             'road_left_s': f'{left / self._runtime.speed:.3f}' if self._runtime.speed > 0
             else 'inf',

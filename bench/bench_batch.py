@@ -165,6 +165,15 @@ def phase_compare(duration: float, repeat: int, step_duration: float) -> dict:
         step_diff[name] = float(np.max(np.abs(fast[name] - step[name]))
                                 / np.max(np.abs(step[name])))
     worst_step = max(step_diff, key=step_diff.get)
+    # A ramp road (input linear in time): lsim's linear hold and our Hermite hold are both exact,
+    # so the two must agree to rounding; this checks that both integrate the same system.
+    from vload_ros.core.road import RampRoad
+    ramp = RampRoad(0.05 * SPEED * duration, SPEED * duration + 100.0, at=-10.0)
+    ours_r = simulate(model, ramp, SPEED, duration, DT)
+    _, y_ramp, _ = lsim((a, b, c, d), _inputs(model, ramp, n), t, interp=True)
+    ramp_diff = {name: float(np.max(np.abs(ours_r[name] - y_ramp[:, j]))
+                             / np.max(np.abs(y_ramp[:, j]))) for j, name in enumerate(names)}
+    worst_ramp = max(ramp_diff, key=ramp_diff.get)
     return {'duration': duration, 'samples': n,
             'ours_best_s': best_ours, 'ours_rate': n / best_ours / 1e6,
             'ours_rate_median': n / med_ours / 1e6,
@@ -175,7 +184,8 @@ def phase_compare(duration: float, repeat: int, step_duration: float) -> dict:
             'ratio_cpu': cpu_lsim / cpu_ours,
             'rel_diff_lsim': diffs, 'worst_lsim': [worst, diffs[worst]],
             'step_duration': step_duration, 'rel_diff_step': step_diff,
-            'worst_step': [worst_step, step_diff[worst_step]], 'peak_rss_mib': _rss_mib()}
+            'worst_step': [worst_step, step_diff[worst_step]],
+            'worst_ramp': [worst_ramp, ramp_diff[worst_ramp]], 'peak_rss_mib': _rss_mib()}
 
 
 def phase_harmonic() -> dict:
@@ -298,6 +308,9 @@ def main() -> int:
     name, val = cmp_['worst_step']
     print(f'  max relative difference ours vs our step-by-step path '
           f'({cmp_["step_duration"]:g} s): {val:.2e} ({name})')
+    name, val = cmp_['worst_ramp']
+    print(f'  max relative difference ours vs lsim on a ramp road (input linear in time, both '
+          f'holds exact): {val:.2e} ({name})')
     print(f'  peak RSS of this phase: {cmp_["peak_rss_mib"]:.0f} MiB')
     print()
 

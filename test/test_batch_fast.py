@@ -181,9 +181,11 @@ def test_small_profiles_and_superposition_are_bit_identical():
 def test_guard_falls_back_if_the_road_interpolation_changes(monkeypatch, rough_road):
     road = iso8608('C', length=80.0, dx=0.05, seed=2)
     assert batch._profile_eval_matches(road)
+    assert batch._profile_fast_ok()
     original = RoadProfile.elevation
     monkeypatch.setattr(RoadProfile, 'elevation', lambda self, x: original(self, x) * (1 + 1e-15))
     assert not batch._profile_eval_matches(road)
+    assert not batch._profile_fast_ok()
     model = build_model('qcm')
     ref = simulate(model, road, SPEED, 1.0, DT, method='step')
     fast = simulate(model, road, SPEED, 1.0, DT)

@@ -121,11 +121,11 @@ class _BlockPlan:
         X[b] = [u_0(bL .. bL+L-1), u_1(bL .. bL+L-1), ..., Z_b (nz)]        (K = nu L + nz)
 
     and ``(X @ H[r])[b, i]`` is state r at step bL + i, so ``X @ H`` of shape (ns, nb, L) holds
-    every state as one contiguous time series. Z_b represents the block-start state: modal
-    ``[Re zeta_1, Im zeta_1, ...]`` (one mode per conjugate pair), Schur the state S_b itself.
-    The recursion runs on S'_b = S_b - G1 u(bL) (G1 the columns of Gamma on the step-end
-    input), whose input ``X[b, :nu L] @ E`` involves the block's own inputs only (complex, as
-    interleaved real/imaginary columns, in the recursion's coordinates); H adds G1 u(bL) back.
+    every state as one contiguous time series. The recursion runs on S'_b = S_b - G1 u(bL) (G1
+    the columns of Gamma on the step-end input), whose input ``X[b, :nu L] @ E`` involves the
+    block's own inputs only (complex, as interleaved real/imaginary columns, in the recursion's
+    coordinates); H adds G1 u(bL) back. Z_b represents S'_b: modal ``[Re zeta_1, Im zeta_1,
+    ...]`` (one mode per conjugate pair), Schur S'_b itself.
     """
 
     L: int
@@ -386,9 +386,9 @@ def _profile_eval(road: RoadProfile, x: np.ndarray, y_out: np.ndarray) -> np.nda
 def _profile_eval_matches(road: RoadProfile) -> bool:
     """True if ``_profile_eval`` reproduces ``road.elevation`` / ``slope`` here, bit for bit.
 
-    A guard against road.py changing its interpolation, checked whenever a batch run starts: 2 x
-    24 points (grid points and fractions) in short windows at the start, middle and end of the
-    grid, so that the probe costs microseconds whatever the road's length.
+    A guard against road.py changing its interpolation: 2 x 24 points (grid points and
+    fractions) in short windows at the start, middle and end of the grid, so that the probe
+    costs well under a millisecond whatever the road's length.
     """
     n = road.n
     frac = np.array([0.0, 0.123456789, 0.5, 0.75, 0.999999, 0.3])
@@ -405,17 +405,34 @@ def _profile_eval_matches(road: RoadProfile) -> bool:
         except Exception:                        # pragma: no cover - defensive
             return False
         # (2 x >= 5 points: the road's array path, not its few-wheel scalar path.)
-        if not (np.array_equal(y, road.elevation(x))
-                and np.array_equal(s, road.slope(x))):
+        if not (np.array_equal(y, road.elevation(x)) and np.array_equal(s, road.slope(x))):
             return False
     return True
+
+
+_PROBED: dict = {}
+
+
+def _profile_fast_ok() -> bool:
+    """``_profile_eval_matches`` on a random test profile, once per RoadProfile implementation.
+
+    The arithmetic does not depend on the samples, so one probe per process (repeated if the
+    class's methods are replaced) covers every profile; it costs about a millisecond.
+    """
+    key = (RoadProfile.__init__, RoadProfile.elevation, RoadProfile.slope)
+    ok = _PROBED.get(key)
+    if ok is None:
+        rng = np.random.default_rng(8608)
+        test = RoadProfile(-3.7, 0.05, np.cumsum(rng.normal(0.0, 0.002, 257)))
+        ok = _PROBED[key] = _profile_eval_matches(test)
+    return ok
 
 
 def _road_evaluator(road):
     """Return ``f(x, y_out) -> slope`` evaluating ``road`` (elevation into y_out) for a run."""
     profiles = [road] if type(road) is RoadProfile else (
         [p for p in road.parts if type(p) is RoadProfile] if type(road) is SuperposedRoad else [])
-    fast = {id(p) for p in profiles if _profile_eval_matches(p)}
+    fast = {id(p) for p in profiles} if profiles and _profile_fast_ok() else set()
 
     def part_eval(part, x, y_out):
         if id(part) in fast:

@@ -5,10 +5,11 @@ machine, then:
 
 * our whole ``simulate_chunks`` pipeline (road evaluation + recurrence + every output column,
   streamed in chunks) over 1 hour (3.6 M steps), M steps/s and peak RSS;
-* ours and ``scipy.signal.lsim(..., interp=True)`` on the SAME 60 s of road, same state-space
-  system (A, B, C, D of the 14 dynamic outputs) and same input samples [y, y'] per tyre, in the
-  same process: both rates and their ratio. lsim's time excludes computing its inputs; ours
-  includes the road evaluation;
+* ours and ``scipy.signal.lsim(..., interp=True)`` on the SAME road length (60 s, and 600 s
+  unless --quick), same state-space system (A, B, C, D of the 14 dynamic outputs) and same input
+  samples [y, y'] per tyre, in the same process, timed alternately after warm-up runs: both
+  rates and their ratio. lsim's time excludes computing its inputs; ours includes the road
+  evaluation and every output column;
 * the largest relative difference ours vs lsim per output column (lsim holds the inputs linearly
   between samples, we hold y with the cubic Hermite of y and y', so they differ by O((w dt)^2)),
   and ours vs our step-by-step reference path (same discretization: rounding only);
@@ -41,6 +42,7 @@ SPEED = 20.0        # m/s
 DT = 1e-3           # s
 OMEGA = 350.0       # rad/s, harmonic validation input (the paper's 0.002 cos(350 t))
 AMPLITUDE = 0.002   # m
+WARMUP = 4          # untimed runs of ours before the 60 s timings (lsim: 1)
 
 
 def _rss_mib() -> float:
@@ -60,8 +62,14 @@ def _consume(model, road, duration: float) -> int:
     return n
 
 
-def _best(fn, repeat: int):
-    """(best wall s, median wall s, best CPU s of this process, last result) over repeats."""
+def _best(fn, repeat: int, warmup: int = 0):
+    """(best wall s, median wall s, best CPU s of this process, last result) over repeats.
+
+    ``warmup`` untimed runs first: in a fresh process the first runs pay for page faults on
+    memory the allocator has not recycled yet (about 1-2 us per 4 KiB page on this VM).
+    """
+    for _ in range(warmup):
+        fn()
     times, cpu, out = [], [], None
     for _ in range(repeat):
         c0 = time.process_time()
@@ -108,7 +116,7 @@ def phase_hour(duration: float, dx: float, repeat: int) -> dict:
     road = _iso_road(SPEED * duration + 10.0, dx)
     t_road = time.perf_counter() - t0
     rss_before = _rss_mib()
-    best, median, cpu, n = _best(lambda: _consume(model, road, duration), repeat)
+    best, median, cpu, n = _best(lambda: _consume(model, road, duration), repeat, warmup=1)
     return {'duration': duration, 'dx': dx, 'samples': n, 'road_samples': road.n,
             'road_build_s': t_road, 'best_s': best, 'median_s': median, 'repeat': repeat,
             'rate': n / best / 1e6, 'rate_median': n / median / 1e6, 'rate_cpu': n / cpu / 1e6,
@@ -136,7 +144,7 @@ def phase_memory(duration: float, repeat: int) -> dict:
             'rss_before_mib': rss_before, 'peak_rss_mib': _rss_mib(), 'repeat': repeat}
 
 
-def phase_compare(duration: float, repeat: int, step_duration: float) -> dict:
+def phase_compare(duration: float, repeat: int, step_duration: float, checks: bool = True) -> dict:
     import numpy as np
     from scipy.signal import lsim
     from vload_ros.core.batch import simulate
@@ -147,9 +155,36 @@ def phase_compare(duration: float, repeat: int, step_duration: float) -> dict:
     t = np.arange(n) * DT
     a, b, c, d = _state_space(model)
     u = _inputs(model, road, n)
-    best_ours, med_ours, cpu_ours, _ = _best(lambda: _consume(model, road, duration), repeat + 2)
-    best_lsim, med_lsim, cpu_lsim, (_, y_lsim, _) = _best(
-        lambda: lsim((a, b, c, d), u, t, interp=True), repeat)
+    system = (a, b, c, d)
+    for _ in range(WARMUP):
+        _consume(model, road, duration)
+    lsim(system, u, t, interp=True)
+    # Alternate the two so that both see the same (possibly shared) machine.
+    wall = {'ours': [], 'lsim': []}
+    cpu = {'ours': [], 'lsim': []}
+    y_lsim = None
+    for _ in range(repeat):
+        for name in ('ours', 'lsim'):
+            c0, t0 = time.process_time(), time.perf_counter()
+            if name == 'ours':
+                _consume(model, road, duration)
+            else:
+                _, y_lsim, _ = lsim(system, u, t, interp=True)
+            wall[name].append(time.perf_counter() - t0)
+            cpu[name].append(time.process_time() - c0)
+    best_ours, best_lsim = min(wall['ours']), min(wall['lsim'])
+    med_ours, med_lsim = float(np.median(wall['ours'])), float(np.median(wall['lsim']))
+    cpu_ours, cpu_lsim = min(cpu['ours']), min(cpu['lsim'])
+    out = {'duration': duration, 'samples': n, 'repeat': repeat,
+           'ours_best_s': best_ours, 'ours_rate': n / best_ours / 1e6,
+           'ours_rate_median': n / med_ours / 1e6,
+           'lsim_best_s': best_lsim, 'lsim_rate': n / best_lsim / 1e6,
+           'lsim_rate_median': n / med_lsim / 1e6,
+           'ours_rate_cpu': n / cpu_ours / 1e6, 'lsim_rate_cpu': n / cpu_lsim / 1e6,
+           'ratio': best_lsim / best_ours, 'ratio_median': med_lsim / med_ours,
+           'ratio_cpu': cpu_lsim / cpu_ours, 'peak_rss_mib': _rss_mib()}
+    if not checks:
+        return out
     ours = simulate(model, road, SPEED, duration, DT)
     names = _dynamic_names(model)
     diffs = {}
@@ -170,22 +205,15 @@ def phase_compare(duration: float, repeat: int, step_duration: float) -> dict:
     from vload_ros.core.road import RampRoad
     ramp = RampRoad(0.05 * SPEED * duration, SPEED * duration + 100.0, at=-10.0)
     ours_r = simulate(model, ramp, SPEED, duration, DT)
-    _, y_ramp, _ = lsim((a, b, c, d), _inputs(model, ramp, n), t, interp=True)
+    _, y_ramp, _ = lsim(system, _inputs(model, ramp, n), t, interp=True)
     ramp_diff = {name: float(np.max(np.abs(ours_r[name] - y_ramp[:, j]))
                              / np.max(np.abs(y_ramp[:, j]))) for j, name in enumerate(names)}
     worst_ramp = max(ramp_diff, key=ramp_diff.get)
-    return {'duration': duration, 'samples': n,
-            'ours_best_s': best_ours, 'ours_rate': n / best_ours / 1e6,
-            'ours_rate_median': n / med_ours / 1e6,
-            'lsim_best_s': best_lsim, 'lsim_rate': n / best_lsim / 1e6,
-            'lsim_rate_median': n / med_lsim / 1e6,
-            'ours_rate_cpu': n / cpu_ours / 1e6, 'lsim_rate_cpu': n / cpu_lsim / 1e6,
-            'ratio': best_lsim / best_ours, 'ratio_median': med_lsim / med_ours,
-            'ratio_cpu': cpu_lsim / cpu_ours,
-            'rel_diff_lsim': diffs, 'worst_lsim': [worst, diffs[worst]],
-            'step_duration': step_duration, 'rel_diff_step': step_diff,
-            'worst_step': [worst_step, step_diff[worst_step]],
-            'worst_ramp': [worst_ramp, ramp_diff[worst_ramp]], 'peak_rss_mib': _rss_mib()}
+    out.update({'rel_diff_lsim': diffs, 'worst_lsim': [worst, diffs[worst]],
+                'step_duration': step_duration, 'rel_diff_step': step_diff,
+                'worst_step': [worst_step, step_diff[worst_step]],
+                'worst_ramp': [worst_ramp, ramp_diff[worst_ramp]], 'peak_rss_mib': _rss_mib()})
+    return out
 
 
 def phase_harmonic() -> dict:
@@ -271,6 +299,18 @@ def _child(name: str, **kwargs) -> dict:
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
+def _print_compare(cmp_: dict) -> None:
+    print(f'same run, both on {cmp_["duration"]:g} s of road ({cmp_["samples"]} steps), dx 5 cm, '
+          f'{cmp_["repeat"]} alternating repeats after warm-up ({WARMUP} ours, 1 lsim):')
+    print(f'  ours, simulate_chunks (road + recurrence + columns): '
+          f'{cmp_["ours_rate"]:.2f} M steps/s (best; median {cmp_["ours_rate_median"]:.2f}; '
+          f'cpu {cmp_["ours_rate_cpu"]:.2f})')
+    print(f'  scipy.signal.lsim(interp=True), inputs given: {cmp_["lsim_rate"]:.3f} M steps/s '
+          f'(best; median {cmp_["lsim_rate_median"]:.3f}; cpu {cmp_["lsim_rate_cpu"]:.3f})')
+    print(f'  ratio ours / lsim: {cmp_["ratio"]:.1f}x best vs best (median vs median '
+          f'{cmp_["ratio_median"]:.1f}x, cpu {cmp_["ratio_cpu"]:.1f}x)')
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--quick', action='store_true', help='10 min instead of 1 h, fewer repeats')
@@ -293,15 +333,7 @@ def main() -> int:
     print()
 
     cmp_ = _child('compare', duration=60.0, repeat=repeat, step_duration=10.0)
-    print(f'same run, {cmp_["duration"]:g} s of road ({cmp_["samples"]} steps), dx 5 cm:')
-    print(f'  ours, simulate_chunks (road + recurrence + columns): '
-          f'{cmp_["ours_rate"]:.2f} M steps/s (best of {repeat + 2}; median '
-          f'{cmp_["ours_rate_median"]:.2f}; cpu {cmp_["ours_rate_cpu"]:.2f})')
-    print(f'  scipy.signal.lsim(interp=True), inputs given: {cmp_["lsim_rate"]:.3f} M steps/s '
-          f'(best of {repeat}; median {cmp_["lsim_rate_median"]:.3f}; '
-          f'cpu {cmp_["lsim_rate_cpu"]:.3f})')
-    print(f'  ratio ours / lsim: {cmp_["ratio"]:.1f}x best vs best (median vs median '
-          f'{cmp_["ratio_median"]:.1f}x, cpu {cmp_["ratio_cpu"]:.1f}x)')
+    _print_compare(cmp_)
     name, val = cmp_['worst_lsim']
     print(f'  max relative difference ours vs lsim (max |d| / max |lsim|, worst column): '
           f'{val:.2e} ({name}): lsim\'s linear input hold, see the harmonic check')
@@ -313,6 +345,11 @@ def main() -> int:
           f'holds exact): {val:.2e} ({name})')
     print(f'  peak RSS of this phase: {cmp_["peak_rss_mib"]:.0f} MiB')
     print()
+    long_ = None
+    if not args.quick:
+        long_ = _child('compare', duration=600.0, repeat=3, step_duration=0.0, checks=False)
+        _print_compare(long_)
+        print()
 
     har = _child('harmonic')
     print(f'harmonic road {AMPLITUDE * 1e3:g} mm at {har["omega"]:g} rad/s, '
@@ -330,7 +367,7 @@ def main() -> int:
           f'({hour["road_samples"]} road samples, built in {hour["road_build_s"]:.2f} s):')
     print(f'  {hour["rate"]:.2f} M steps/s (best of {repeat}, {hour["best_s"]:.3f} s; median '
           f'{hour["rate_median"]:.2f}; cpu {hour["rate_cpu"]:.2f}); '
-          f'{hour["rate"] / cmp_["lsim_rate"]:.1f}x the lsim rate above (measured on 60 s)')
+          f'{hour["rate"] / cmp_["lsim_rate"]:.1f}x the 60 s lsim rate above')
     print(f'  peak RSS {hour["peak_rss_mib"]:.0f} MiB (before the runs '
           f'{hour["rss_before_mib"]:.0f} MiB)')
     print()
@@ -355,11 +392,13 @@ def main() -> int:
           f'median {hour1["rate_median"]:.2f}; cpu {hour1["rate_cpu"]:.2f}), peak RSS '
           f'{hour1["peak_rss_mib"]:.0f} MiB')
     print()
-    ok_ratio = cmp_['ratio'] >= 50.0
-    ok_rate = hour['rate'] >= 13.0
-    print(f'goal: >= 50x lsim in the same run: {"yes" if ok_ratio else "NO"} '
-          f'({cmp_["ratio"]:.1f}x); >= 13 M steps/s over {duration:g} s: '
-          f'{"yes" if ok_rate else "NO"} ({hour["rate"]:.2f})')
+    for c in (cmp_, long_):
+        if c is not None:
+            print(f'goal >= 50x lsim, same run, {c["duration"]:g} s: '
+                  f'{"yes" if c["ratio"] >= 50.0 else "NO"} ({c["ratio"]:.1f}x wall, '
+                  f'{c["ratio_cpu"]:.1f}x cpu)')
+    print(f'goal >= 13 M steps/s over {duration:g} s: {"yes" if hour["rate"] >= 13.0 else "NO"} '
+          f'({hour["rate"]:.2f} wall, {hour["rate_cpu"]:.2f} cpu)')
     return 0
 
 

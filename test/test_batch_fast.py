@@ -25,24 +25,29 @@ START_X = 1.0
 
 @pytest.fixture(scope='module')
 def rough_road():
-    # ISO 8608 class E (very poor), 5 cm grid, shorter than the run: the rear tyre starts before
-    # the first sample and the front one drives past the last, so the held ends are exercised.
-    return iso8608('E', length=120.0, dx=0.05, seed=7)
+    # ISO 8608 class C, 5 cm grid, shorter than the run: the rear tyre starts before the first
+    # sample and the front one drives past the last, so the held ends are exercised. Dynamic tyre
+    # forces reach 2-4 kN but every tyre stays on the road (a lift-off would make the Stepper's
+    # unilateral contact, and so the reference, nonlinear; the batch path is the linear model).
+    return iso8608('C', length=120.0, dx=0.05, seed=7)
 
 
-def _chunks(model, road, chunk_steps, plan=None, duration=DURATION, dt=DT):
+def _chunks(model, road, chunk_steps, plan=None, duration=DURATION, dt=DT, speed=SPEED):
     d = discretize(model, dt)
     n_steps = int(math.floor(duration / d.dt + 1e-9))
     if plan is None:
-        gen = simulate_chunks(model, road, SPEED, duration, dt, START_X, chunk_steps=chunk_steps)
+        gen = simulate_chunks(model, road, speed, duration, dt, START_X, chunk_steps=chunk_steps)
     else:
-        gen = batch._chunks_fast(model, road, SPEED, d, START_X, n_steps, chunk_steps, plan)
+        gen = batch._chunks_fast(model, road, speed, d, START_X, n_steps, chunk_steps, plan)
     parts = list(gen)
     return parts, {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
 
 def _assert_close(fast, ref, model, rtol):
     assert list(fast) == output_columns(model)
+    for wheel in model.wheel_names:
+        assert np.all(ref[f'contact_{wheel}'] == 1), 'the comparison needs every tyre on the road'
+
     for name in output_columns(model):
         scale = max(float(np.max(np.abs(ref[name]))), 1e-300)
         np.testing.assert_allclose(fast[name], ref[name], rtol=0, atol=rtol * scale,
@@ -62,7 +67,7 @@ def test_fast_equals_step_across_chunks(kind, rough_road):
     assert batch._block_plan(discretize(model, DT)).method == 'modal'
     _assert_close(fast, ref.data, model, 1e-10)
     # The road really excites the model (not a trivially small comparison).
-    assert np.max(np.abs(ref[f'Fdyn_{model.wheel_names[0]}'])) > 500.0
+    assert np.max(np.abs(ref[f'Fdyn_{model.wheel_names[0]}'])) > 1000.0
 
 
 def test_fast_equals_step_on_an_analytic_road():
@@ -100,8 +105,9 @@ def test_defective_phi_takes_the_schur_path_and_equals_step(rough_road):
     assert np.linalg.cond(np.linalg.eig(d.Phi)[1]) > 1e8
     assert batch._modal_basis(d.Phi, np.linalg.matrix_power(d.Phi, batch._BLOCK), DT) is None
     assert batch._block_plan(d).method == 'schur'
-    ref = simulate(model, rough_road, SPEED, DURATION, DT, start_x=START_X, method='step')
-    _, fast = _chunks(model, rough_road, 777)
+    # Slower: the heavily damped tyre would leave the road at 23 m/s.
+    ref = simulate(model, rough_road, 8.0, DURATION, DT, start_x=START_X, method='step')
+    _, fast = _chunks(model, rough_road, 777, speed=8.0)
     _assert_close(fast, ref.data, model, 1e-10)
 
 
@@ -113,8 +119,8 @@ def test_overdamped_real_modes(rough_road):
     d = discretize(model, DT)
     assert np.all(np.linalg.eigvals(d.Phi).imag == 0.0)
     assert batch._block_plan(d).method == 'modal'
-    ref = simulate(model, rough_road, SPEED, DURATION, DT, start_x=START_X, method='step')
-    _, fast = _chunks(model, rough_road, 777)
+    ref = simulate(model, rough_road, 2.0, DURATION, DT, start_x=START_X, method='step')
+    _, fast = _chunks(model, rough_road, 777, speed=2.0)
     _assert_close(fast, ref.data, model, 1e-10)
 
 
@@ -130,7 +136,7 @@ def test_static_model_and_single_sample(rough_road):
 
 def test_other_step_sizes_and_speed_zero(rough_road):
     model = build_model('qcm')
-    for dt, speed in ((1e-4, 20.0), (5e-3, 35.0), (1e-3, 0.0)):
+    for dt, speed in ((1e-4, 20.0), (5e-3, 25.0), (1e-3, 0.0)):
         ref = simulate(model, rough_road, speed, 0.6, dt, start_x=30.0, method='step')
         fast = simulate(model, rough_road, speed, 0.6, dt, start_x=30.0)
         _assert_close(fast.data, ref.data, model, 1e-10)
@@ -190,3 +196,33 @@ def test_guard_falls_back_if_the_road_interpolation_changes(monkeypatch, rough_r
     ref = simulate(model, road, SPEED, 1.0, DT, method='step')
     fast = simulate(model, road, SPEED, 1.0, DT)
     np.testing.assert_array_equal(fast['y_wheel'], ref['y_wheel'])
+
+
+def test_released_chunks_are_recycled_kept_ones_are_not(rough_road, monkeypatch):
+    reused = []
+    take = batch._Recycler.take
+
+    def counting_take(self, specs):
+        held = len(self._sets)
+        arrays = take(self, specs)
+        reused.append(len(self._sets) < held)
+        return arrays
+
+    monkeypatch.setattr(batch._Recycler, 'take', counting_take)
+    model = build_model('hcm4')
+    _, whole = _chunks(model, rough_road, 250, duration=3.0)    # every chunk kept: no reuse
+    kept, kept_cols = [], []
+    for i, chunk in enumerate(simulate_chunks(model, rough_road, SPEED, 3.0, DT, START_X,
+                                              chunk_steps=250)):
+        if i % 3 == 0:
+            kept.append((i, chunk))                        # the whole chunk
+        elif i % 3 == 1:
+            kept_cols.append((i, chunk['F_rear']))         # one column (a view) only
+        # else: released at once
+    assert sum(reused) >= 3                                  # released chunks' memory reused
+    for i, chunk in kept:
+        for name in output_columns(model):
+            np.testing.assert_array_equal(chunk[name], whole[name][250 * i:250 * (i + 1)],
+                                          err_msg=name)
+    for i, col in kept_cols:
+        np.testing.assert_array_equal(col, whole['F_rear'][250 * i:250 * (i + 1)])

@@ -47,6 +47,7 @@ their busy-waiting, took the core the rest of the pipeline needed).
 from __future__ import annotations
 
 import dataclasses
+import sys
 from functools import lru_cache
 from typing import Iterator
 
@@ -482,40 +483,77 @@ def simulate_chunks(model: VehicleModel, road, speed: float, duration: float, dt
                             _block_plan(d))
 
 
-def _chunk_inputs(evaluate, speed: float, dt: float, start_x: float, offsets,
-                  plan: _BlockPlan, first: int, size: int, xbuf: np.ndarray):
-    """Time, tyre chainages, road inputs and the block matrix (inputs part) of one chunk.
+class _Recycler:
+    """Arrays of earlier chunks of one run that the consumer has released, for reuse.
 
-    Returns t (rows,), wx (w, rows), su (ns + nu, rows) with the road inputs [y, y'] per tyre in
-    its last nu rows (the first ns are left for the states) and x (nb, K), a view of ``xbuf``
-    (reused from chunk to chunk: it is not part of the output).
+    Fresh memory costs a page fault per 4 KiB page on first touch (1-5 us each on the benchmark
+    VM, as much as computing the chunk), so the output arrays of a chunk are taken from a chunk
+    the consumer no longer references, if there is one: every view of an array (a column)
+    references the array, so a reference count at its baseline proves that nothing outside this
+    object uses it. Chunks the consumer keeps are never touched; at most ``keep`` released sets
+    are held, and all of them go with the run's generator.
+    """
+
+    def __init__(self, keep: int = 3) -> None:
+        self._sets: list[tuple[tuple, tuple]] = []
+        self._keep = keep
+
+    @staticmethod
+    def _released(arrays: tuple) -> bool:
+        # References: the held tuple, the loop variable and getrefcount's argument.
+        return all(sys.getrefcount(a) <= _RELEASED_REFS for a in arrays)
+
+    def take(self, specs: tuple) -> list[np.ndarray]:
+        """Arrays of the (shape, dtype) ``specs``: a released set if one matches, else new."""
+        for i, (held_specs, arrays) in enumerate(self._sets):
+            if held_specs == specs and self._released(arrays):
+                del self._sets[i]
+                return list(arrays)
+        return [np.empty(shape, dtype=dtype) for shape, dtype in specs]
+
+    def give(self, specs: tuple, arrays) -> None:
+        """Hold the arrays of a chunk just handed out, for when the consumer releases them."""
+        self._sets.append((specs, tuple(arrays)))
+        if len(self._sets) > self._keep:
+            del self._sets[0]
+
+
+def _baseline_refs() -> int:
+    probe = (np.empty(1),)
+    return max(sys.getrefcount(a) for a in probe)
+
+
+#: Reference count of an array held only by a _Recycler set, as _Recycler._released sees it.
+_RELEASED_REFS = _baseline_refs()
+
+
+def _chunk_inputs(evaluate, speed: float, dt: float, start_x: float, offsets,
+                  plan: _BlockPlan, first: int, t, wx, su, x, front) -> None:
+    """Time, tyre chainages, road inputs [y, y'] and the block matrix (inputs part) of a chunk.
+
+    Fills t (rows,), wx (w, rows), the last nu rows of su (ns + nu, rows), whose first ns rows are
+    left for the states, and the inputs part of x (nb, K); ``front`` (rows,) is scratch.
     """
     L, ns, nu, w = plan.L, plan.ns, plan.nu, len(offsets)
-    # Blocks cover the chunk plus the first step of the next one (its start state).
-    nb = size // L + 1
-    rows = nb * L
-    t = np.arange(first, first + rows) * dt
+    nb, rows = x.shape[0], t.shape[0]
+    np.multiply(np.arange(first, first + rows), dt, out=t)
     # Chainages exactly as the Stepper computes them: start_x + v (k dt), + offset per tyre.
-    front = speed * t
+    np.multiply(t, speed, out=front)
     front += start_x
-    wx = np.empty((w, rows))
     for j, off in enumerate(offsets):
         np.add(front, off, out=wx[j])
-    su = np.empty((ns + nu, rows))                # [x, x', y, y'], the OutputMap order
     for r0 in range(0, rows, _ROAD_ROWS):
         r1 = min(r0 + _ROAD_ROWS, rows)
         slope = evaluate(wx[:, r0:r1], su[ns:ns + w, r0:r1])
         np.multiply(slope, speed, out=su[ns + w:, r0:r1])
-    x = xbuf[:nb]
     if ns:
         np.copyto(x[:, :nu * L].reshape(nb, nu, L),
                   su[ns:].reshape(nu, nb, L).transpose(1, 0, 2))
-    return t, wx, su, x
 
 
 def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan):
     n, w = model.n_dof, model.n_wheels
-    L, ns = plan.L, plan.ns
+    L, ns, nu = plan.L, plan.ns, plan.nu
     outmap = OutputMap(model)
     # x'' and Fdyn from [x, x', y, y'] (the Stepper's OutputMap), one product for both.
     algebraic = np.vstack([outmap.accel, outmap.force])
@@ -525,12 +563,22 @@ def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan):
     total = n_steps + 1
     gemm_blocks = max(1, _GEMM_STEPS // L)
     evaluate = _road_evaluator(road)
-    xbuf = np.empty((min(chunk_steps, total) // L + 1, plan.nu * L + plan.nz))
+    # Not part of the output, reused from chunk to chunk: the block matrix and a chainage row.
+    nb_max = min(chunk_steps, total) // L + 1
+    xbuf = np.empty((nb_max, nu * L + plan.nz))
+    front_buf = np.empty(nb_max * L)
+    recycler = _Recycler()
     for first in range(0, total, chunk_steps):
         size = min(chunk_steps, total - first)
-        t, wx, su, x = _chunk_inputs(evaluate, speed, d.dt, start_x, offsets, plan, first, size,
-                                     xbuf)
-        nb, rows = x.shape[0], su.shape[1]
+        # Blocks cover the chunk plus the first step of the next one (its start state).
+        nb = size // L + 1
+        rows = nb * L
+        specs = (((rows,), np.float64), ((w, rows), np.float64), ((ns + nu, rows), np.float64),
+                 ((n + w, rows), np.float64), ((w, size), np.float64), ((w, size), np.bool_))
+        t, wx, su, alg, ftot, cbool = recycler.take(specs)
+        x = xbuf[:nb]
+        _chunk_inputs(evaluate, speed, d.dt, start_x, offsets, plan, first, t, wx, su, x,
+                      front_buf[:rows])
         if ns:
             _block_states(plan, x, state)
             states = su[:ns].reshape(ns, nb, L)
@@ -541,13 +589,13 @@ def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan):
             # reconstruction from modal coordinates.
             su[:ns, 0] = state
             state = su[:ns, size].copy()
-        alg = np.empty((n + w, rows))
         for r0 in range(0, rows, _ALG_ROWS):
             r1 = min(r0 + _ALG_ROWS, rows)
             np.matmul(algebraic, su[:, r0:r1], out=alg[:, r0:r1])
-        ftot = alg[n:, :size] + static
-        contact = np.greater(ftot, 0.0).view(np.int8)
+        np.add(alg[n:, :size], static, out=ftot)
+        np.greater(ftot, 0.0, out=cbool)
         np.maximum(ftot, 0.0, out=ftot)
+        contact = cbool.view(np.int8)
         cols = {'t': t[:size]}
         for i, dof in enumerate(model.dof_names):
             cols[dof] = su[i, :size]
@@ -559,7 +607,11 @@ def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan):
             cols[f'F_{wheel}'] = ftot[j]
             cols[f'Fdyn_{wheel}'] = alg[n + j, :size]
             cols[f'contact_{wheel}'] = contact[j]
+        recycler.give(specs, (t, wx, su, alg, ftot, cbool))
+        # Drop this frame's own references, so that only the consumer's count.
+        del t, wx, su, alg, ftot, cbool, contact, x
         yield cols
+        del cols
 
 
 def _chunks_stepper(model, road, speed, dt, start_x, n_steps, chunk_steps):

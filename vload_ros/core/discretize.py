@@ -122,3 +122,137 @@ def _discretize_cached(model: VehicleModel, dt: float) -> DiscreteModel:
     phi.setflags(write=False)
     gamma.setflags(write=False)
     return DiscreteModel(model, dt, phi, gamma)
+
+
+# -- any linear system, any sub-step: the exact Hermite step with a constant forcing -----------
+#
+# The contact modes of ``contact.py`` (a tyre off the road) need the same exact step for other
+# matrices (A, B), with one more exactly held input: a constant generalized force f
+# (s' = A s + B u(t) + f), and for sub-steps of any length h, also tiny ones (an event close to a
+# sample). In the normalized time sigma = tau / h, with c = H1 [y_0, h y'_0, y_1, h y'_1] the
+# Taylor coefficients of the Hermite cubic in sigma (H1 = hermite_coefficients(1)),
+#
+#     ds/dsigma = M s + sum_j sigma^j g_j,   M = A h,
+#     g_j = h B_y c_j + B_d (j + 1) c_{j+1} + [j = 0] h f          (c_4 = 0),
+#
+# so s(h) = e^M s_0 + sum_j j! Pt_j g_j with Pt_j = int_0^1 e^{M (1 - sigma)} sigma^j / j! dsigma
+# = sum_k M^k / (k + j + 1)!: every block is O(1) whatever h is (the unnormalized blocks P_j of
+# ``discretize`` are O(h^(j+1)) and lose their relative accuracy in expm for a tiny h).
+# ``hermite_step`` returns the matrices (one expm of the 5 x 5 block matrix with M); the vector
+# form ``hermite_propagate`` sums s(h) = sum_k M^k a_k, a_k = s_0 / k! + sum_j j! g_j / (k+j+1)!,
+# by Horner's rule in a scaled state [x, x' / omega_0] where ||M|| is small (about 15 small
+# matrix-vector products instead of an expm), and falls back to ``hermite_step`` otherwise.
+
+#: Largest 1-norm of the scaled M for the Taylor (Horner) vector form.
+_SERIES_NORM_LIMIT = 0.5
+
+
+def hermite_step(a: np.ndarray, b: np.ndarray, dt: float,
+                 f: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Exact step of ``s' = A s + B u(t) + f`` over ``dt`` for the cubic Hermite input hold.
+
+    ``A`` (ns x ns), ``B`` (ns x 2w) acting on u = [y, y'] (w values each), ``f`` (ns,) a
+    constant forcing (default 0). Returns (Phi, Gamma, gamma_f) with
+    ``s(dt) = Phi s_0 + Gamma [y_0; y'_0; y_1; y'_1] + gamma_f``, the same layout as
+    ``DiscreteModel``; accurate for any dt > 0 (normalized time, see above).
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    n2 = a.shape[0]
+    w = b.shape[1] // 2
+    h = float(dt)
+    if not (math.isfinite(h) and h > 0.0):
+        raise ValueError(f'dt (step, s) must be > 0 s, got {dt!r}')
+    if n2 == 0:
+        return np.zeros((0, 0)), np.zeros((0, 4 * w)), np.zeros(0)
+    z = np.zeros((5 * n2, 5 * n2))
+    z[:n2, :n2] = a * h
+    for j in range(4):
+        z[j * n2:(j + 1) * n2, (j + 1) * n2:(j + 2) * n2] = np.eye(n2)
+    ez = expm(z)
+    phi = ez[:n2, :n2].copy()
+    q = [math.factorial(j) * ez[:n2, (j + 1) * n2:(j + 2) * n2] for j in range(4)]
+    b_y, b_d = b[:, :w], b[:, w:]
+    herm = np.vstack([hermite_coefficients(1.0), np.zeros((1, 4))])
+    gamma = np.zeros((n2, 4 * w))
+    for quantity in range(4):
+        scale = h if quantity in (1, 3) else 1.0        # y' enters c as h y'
+        for j in range(4):
+            g_j = h * b_y * herm[j, quantity] + b_d * ((j + 1) * herm[j + 1, quantity])
+            gamma[:, quantity * w:(quantity + 1) * w] += q[j] @ (g_j * scale)
+    gamma_f = np.zeros(n2) if f is None else q[0] @ (h * np.asarray(f, dtype=float))
+    if not (np.all(np.isfinite(phi)) and np.all(np.isfinite(gamma))
+            and np.all(np.isfinite(gamma_f))):
+        raise ValueError(f'discretization at dt = {dt:g} s is not finite: check the parameters')
+    return phi, gamma, gamma_f
+
+
+def state_scale(a: np.ndarray) -> np.ndarray:
+    """Scaling D of the state [x, x'] -> [x, x' / omega_0] that balances A (for the series).
+
+    omega_0 = sqrt(||A_21|| / ||A_12||) from the blocks of A = [[A_11, A_12], [A_21, A_22]]
+    (1 if a block is zero).
+    """
+    a = np.asarray(a, dtype=float)
+    n = a.shape[0] // 2
+    a12 = np.abs(a[:n, n:]).sum(axis=0).max() if n else 0.0
+    a21 = np.abs(a[n:, :n]).sum(axis=0).max() if n else 0.0
+    omega0 = math.sqrt(a21 / a12) if a12 > 0.0 and a21 > 0.0 else 1.0
+    return np.r_[np.ones(n), np.full(n, 1.0 / omega0)]
+
+
+def hermite_propagate(a: np.ndarray, b: np.ndarray, dt: float, s0: np.ndarray,
+                      u0: np.ndarray, u1: np.ndarray, f: np.ndarray | None = None,
+                      scale: np.ndarray | None = None) -> np.ndarray:
+    """State after ``dt`` of ``s' = A s + B u(t) + f`` from ``s0`` (vector form of hermite_step).
+
+    ``u0``, ``u1`` = [y, y'] (per tyre) at the two ends; the input between them is the cubic
+    Hermite hold. ``scale`` is ``state_scale(A)`` (computed if None; pass it when calling often).
+    """
+    n2 = s0.shape[0]
+    if n2 == 0:
+        return np.zeros(0)
+    h = float(dt)
+    if scale is None:
+        scale = state_scale(a)
+    mt = (scale[:, None] * a * h) / scale[None, :]
+    rho = float(np.abs(mt).sum(axis=0).max())
+    if not rho <= _SERIES_NORM_LIMIT:
+        phi, gamma, gamma_f = hermite_step(a, b, h, f)
+        return phi @ s0 + gamma @ np.concatenate([u0, u1]) + gamma_f
+    w = b.shape[1] // 2
+    # Taylor coefficients of the Hermite cubic in sigma, per tyre: c (4, w).
+    y0, yd0, y1, yd1 = u0[:w], u0[w:], u1[:w], u1[w:]
+    dy = y1 - y0
+    c = np.empty((5, w))
+    c[0] = y0
+    c[1] = h * yd0
+    c[2] = 3.0 * dy - 2.0 * h * yd0 - h * yd1
+    c[3] = -2.0 * dy + h * yd0 + h * yd1
+    c[4] = 0.0
+    b_y, b_d = b[:, :w], b[:, w:]
+    # g_j (4, ns): forcing coefficient of sigma^j.
+    g = (h * c[:4]) @ b_y.T + (np.arange(1.0, 5.0)[:, None] * c[1:]) @ b_d.T
+    if f is not None:
+        g[0] += h * np.asarray(f, dtype=float)
+    # Number of terms: rho^(K+1) / (K+1)! below 2^-56.
+    k_max, term = 0, 1.0
+    while term > 1.4e-17 and k_max < 60:
+        k_max += 1
+        term *= rho / k_max
+    inv_fact = _INV_FACTORIAL[:k_max + 5]
+    # a_k = s0 / k! + sum_j j! g_j / (k + j + 1)!, k = 0 .. k_max, in scaled coordinates.
+    jfact = np.array([1.0, 1.0, 2.0, 6.0])
+    coef = np.empty((k_max + 1, 4))
+    for j in range(4):
+        coef[:, j] = jfact[j] * inv_fact[j + 1:j + 2 + k_max]
+    ak = inv_fact[:k_max + 1, None] * s0[None, :] + coef @ g
+    ak *= scale[None, :]
+    r = ak[k_max].copy()
+    for k in range(k_max - 1, -1, -1):
+        r = mt @ r
+        r += ak[k]
+    return r / scale
+
+
+_INV_FACTORIAL = np.array([1.0 / math.factorial(k) for k in range(70)])

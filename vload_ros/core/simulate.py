@@ -3,15 +3,26 @@
 The batch path (``batch.py``) uses the same ``DiscreteModel`` and the same road evaluation, so a
 node streams the numbers the batch tool computes. Time starts at t = 0 with the front (or only) tyre
 at chainage ``start_x`` and the model at rest in static equilibrium.
+
+Tyres are unilateral (``contact.py``): a tyre whose force would become negative leaves the road
+and lands again, each switch located inside its step and integrated exactly. While all tyres are
+on the road (contact mode 0) a step is the linear model's single matrix-vector product, followed by
+the tyre forces at the new state (which ``outputs`` reuses); only a step in which a force would
+become negative, or one started with a tyre in the air, takes the event path.
 """
 from __future__ import annotations
 
+import collections
 import dataclasses
 
 import numpy as np
 
+from .contact import EVENT_TOL, ContactEvent, contact_model
 from .discretize import DiscreteModel, discretize
 from .models import VehicleModel
+
+#: Contact events kept in ``Stepper.events`` (the most recent ones).
+EVENT_LOG_LENGTH = 4096
 
 
 def check_speed(speed: float) -> float:
@@ -46,8 +57,11 @@ class StepOutputs:
         x, xdot, xddot: DOF displacements (m, rad), velocities (m/s, rad/s), accelerations.
         wheel_x: tyre contact chainage, m.  wheel_y: road elevation there, m.
         wheel_ydot: time derivative of the road elevation under the tyre, m/s.
-        force: contact force F >= 0, N (compression positive).  force_dyn: dynamic part, N.
-        contact: True where the tyre presses on the road (F_static + F_dyn > 0).
+        force: contact force F >= 0, N (compression positive).  force_dyn: dynamic part
+            F - static share, N (-static share while the tyre is in the air, so that
+            sum(force_dyn) = sum(m_i x_i'') holds at every step).
+        contact: True where the tyre presses on the road (F_static + F_dyn > 0); False while
+            it is in the air (then force = 0).
         speed: vehicle speed, m/s.  cg_x: chainage of the centre of gravity, m.
     """
 
@@ -69,7 +83,11 @@ class Stepper:
     """Advance one model along one road in fixed steps of ``dt``; the nodes' integrator.
 
     The recurrence is precomputed once (``discretize``); a step costs one small matrix-vector
-    product plus two road evaluations per tyre, with no allocation.
+    product plus two road evaluations per tyre, with no allocation, while every tyre is on the
+    road. Wheel lift-off is integrated exactly (``contact.py``): ``contact`` (per tyre) is the
+    current contact state, ``lift_offs`` / ``landings`` count the events per tyre since the last
+    ``reset`` and ``events`` keeps the last ``EVENT_LOG_LENGTH`` of them (``ContactEvent``: time,
+    tyre index, kind) with their located times (tolerance ``event_tol``, s).
     """
 
     def __init__(self, model: VehicleModel, road, speed: float, dt: float,
@@ -79,31 +97,77 @@ class Stepper:
         self.dt = self.discrete.dt
         self.road = road
         self._outmap = OutputMap(model)
+        self.contact_model = contact_model(model)
+        self.contact_model.prepare(self.dt)
+        self.event_tol = EVENT_TOL
         self._offsets = np.asarray(model.wheel_offsets, dtype=float)
         self._offset_list = [float(a) for a in model.wheel_offsets]
         n2, w2 = 2 * model.n_dof, 2 * model.n_wheels
-        # One buffer z = [s, u_k, u_{k+1}] (state [x, x'], road input [y, y'] now and next), so a
-        # step is one matrix-vector product and the outputs read [s, u_k] as a contiguous view.
-        self._z = np.zeros(n2 + 2 * w2)
+        self._n2 = n2
+        # One buffer z = [s, u_k, u_{k+1}, 1] (state [x, x'], road input [y, y'] now and next, and
+        # the constant input of the airborne modes), so a step is one matrix-vector product and
+        # the outputs read [s, u_k] as a contiguous view.
+        self._z_ext = np.zeros(n2 + 2 * w2 + 1)
+        self._z_ext[-1] = 1.0
+        self._z = self._z_ext[:-1]
         self._state = self._z[:n2]
         self._u = self._z[n2:n2 + w2]
         self._u_next = self._z[n2 + w2:]
         self._xu = self._z[:n2 + w2]
-        self._next_state = np.zeros(n2)
+        # The candidate next [s, u]: the tyre forces are checked there before it is committed.
+        self._z_next = np.zeros(n2 + w2)
+        self._next_state = self._z_next[:n2]
         self._step_matrix = np.ascontiguousarray(self.discrete.step_matrix)
+        self._static = np.asarray(model.static_loads, dtype=float)
+        self._neg_static = [-float(v) for v in model.static_loads]
+        self._fdyn = np.zeros(model.n_wheels)
+        self._forces_valid = False           # _fdyn holds the current step's dynamic forces
         self._speed = check_speed(speed)
         self.start_x = float(start_x)
+        self.events: collections.deque[ContactEvent] = collections.deque(
+            maxlen=EVENT_LOG_LENGTH)
         self.reset()
 
     # -- state -----------------------------------------------------------------------------
     def reset(self, t: float = 0.0, front_x: float | None = None) -> None:
-        """Return to rest (static equilibrium) at time ``t`` with the front tyre at ``front_x``."""
+        """Return to rest (static equilibrium) at time ``t`` with the front tyre at ``front_x``.
+
+        All tyres are on the road again and the lift-off counters and event log are cleared.
+        """
         self.step_count = 0
         self._t0 = float(t)
         self._ref_x = self.start_x if front_x is None else float(front_x)
         self._ref_step = 0
         self._state[:] = 0.0
+        self._mode = 0
+        w = self.model.n_wheels
+        self.lift_offs = np.zeros(w, dtype=np.int64)
+        self.landings = np.zeros(w, dtype=np.int64)
+        self.events.clear()
         self._eval_road(self._u, self._front_x(0))
+        self._forces_valid = False
+
+    def set_state(self, state, step: int | None = None, mode: int | None = None) -> None:
+        """Put the model in ``state`` = [x, x'] at step ``step`` (default: the current step).
+
+        The time and chainages follow from the step as in ``step()``. The contact mode is the
+        one of the state (a tyre is on the road where its spring is compressed and its force
+        positive) unless ``mode`` (bit w set: tyre w in the air) is given. Counters are kept.
+        """
+        state = np.asarray(state, dtype=float)
+        if state.shape != self._state.shape:
+            raise ValueError(f'state must have shape {self._state.shape}, got {state.shape}')
+        if step is not None:
+            self.step_count = int(step)
+        self._state[:] = state
+        self._eval_road(self._u, self._front_x(self.step_count))
+        if mode is None:
+            mode = self.contact_model.mode_of_state(self._state, self._u) if self._n2 else 0
+        if not 0 <= int(mode) < self.contact_model.n_modes:
+            raise ValueError(f'contact mode must be in [0, {self.contact_model.n_modes}), '
+                             f'got {mode!r}')
+        self._mode = int(mode)
+        self._forces_valid = False
 
     @property
     def t(self) -> float:
@@ -116,6 +180,16 @@ class Stepper:
         view = self._state.view()
         view.setflags(write=False)
         return view
+
+    @property
+    def mode(self) -> int:
+        """Contact mode: bit w set while tyre w is in the air (0: every tyre on the road)."""
+        return self._mode
+
+    @property
+    def contact(self) -> np.ndarray:
+        """True per tyre while it is on the road (a new array)."""
+        return np.array([not (self._mode >> j) & 1 for j in range(self.model.n_wheels)])
 
     @property
     def speed(self) -> float:
@@ -134,11 +208,27 @@ class Stepper:
         self._ref_x = float(front_x)
         self._ref_step = self.step_count
         self._eval_road(self._u, self._ref_x)
+        self._input_changed()
 
     def set_road(self, road) -> None:
         """Drive on a new road from the current step on (state kept)."""
         self.road = road
         self._eval_road(self._u, self._front_x(self.step_count))
+        self._input_changed()
+
+    def _input_changed(self) -> None:
+        # A jump of the road input (new road, relocation, speed) may lift a tyre or put it back
+        # on the road at once: the mode follows the state, as a counted event at this instant.
+        self._forces_valid = False
+        if not self._n2:
+            return
+        mode = self.contact_model.mode_of_state(self._state, self._u)
+        changed = mode ^ self._mode
+        for j in range(self.model.n_wheels):
+            if (changed >> j) & 1:
+                self._record(ContactEvent(self.t, j, 'lift-off' if (mode >> j) & 1
+                                          else 'landing'))
+        self._mode = mode
 
     def front_x(self) -> float:
         """Chainage of the front (or only) tyre at the current step, m."""
@@ -160,13 +250,57 @@ class Stepper:
             out[w + j] = speed * slope(x)
 
     def step(self) -> None:
-        """Advance the model by one step ``dt``."""
+        """Advance the model by one step ``dt`` (locating any lift-off or landing in it)."""
         self._eval_road(self._u_next, self._front_x(self.step_count + 1))
-        if self._state.size:
-            np.dot(self._step_matrix, self._z, out=self._next_state)
-            self._state[:] = self._next_state
-        self._u[:] = self._u_next
+        if self._n2:
+            if self._mode == 0:
+                np.dot(self._step_matrix, self._z, out=self._next_state)
+                z_next = self._z_next
+                z_next[self._n2:] = self._u_next
+                np.matmul(self._outmap.force, z_next, out=self._fdyn)
+                # F = static + Fdyn > 0 for every tyre (as Python floats: the same IEEE sums
+                # as outputs' np.add, without the array call).
+                for fdyn, neg_static in zip(self._fdyn.tolist(), self._neg_static):
+                    if not fdyn > neg_static:
+                        break
+                else:
+                    self._xu[:] = z_next
+                    self._forces_valid = True
+                    self.step_count += 1
+                    return
+                self._step_events(self._next_state.copy())
+            else:
+                self._step_events(None)
+        else:
+            self._u[:] = self._u_next
         self.step_count += 1
+
+    def _step_events(self, s_end) -> None:
+        """The step from the current state with contact events (``ContactModel.advance``)."""
+        front = self._front_x(self.step_count)
+        speed, w2 = self._speed, self._u.shape[0]
+
+        def road_at(tau: float) -> np.ndarray:
+            u = np.empty(w2)
+            self._eval_road(u, front + speed * tau)
+            return u
+
+        s1, mode, events = self.contact_model.advance(
+            self._mode, self.dt, self._state.copy(), self._u.copy(), self._u_next.copy(),
+            road_at, t0=self.t, s_end=s_end, tol=self.event_tol)
+        self._state[:] = s1
+        self._u[:] = self._u_next
+        self._mode = mode
+        for event in events:
+            self._record(event)
+        self._forces_valid = False
+
+    def _record(self, event: ContactEvent) -> None:
+        if event.kind == 'lift-off':
+            self.lift_offs[event.wheel] += 1
+        else:
+            self.landings[event.wheel] += 1
+        self.events.append(event)
 
     def outputs(self, out: StepOutputs | None = None) -> StepOutputs:
         """Outputs at the current step (into ``out`` if given, reusing its arrays)."""
@@ -181,12 +315,27 @@ class Stepper:
         out.t = self.t
         out.x[:] = self._state[:n]
         out.xdot[:] = self._state[n:]
-        np.matmul(self._outmap.accel, xu, out=out.xddot)
+        mode = self._mode
+        if mode == 0:
+            np.matmul(self._outmap.accel, xu, out=out.xddot)
+        else:
+            cmode = self.contact_model.mode(mode)
+            np.matmul(cmode.accel, xu, out=out.xddot)
+            out.xddot += cmode.accel_f
         np.add(front, self._offsets, out=out.wheel_x)
         out.wheel_y[:] = self._u[:w]
         out.wheel_ydot[:] = self._u[w:]
-        np.matmul(self._outmap.force, xu, out=out.force_dyn)
+        if self._forces_valid:
+            out.force_dyn[:] = self._fdyn
+        else:
+            np.matmul(self._outmap.force, xu, out=out.force_dyn)
         np.add(m.static_loads, out.force_dyn, out=out.force)
+        if mode:
+            for j in range(w):
+                if (mode >> j) & 1:
+                    # In the air: no force; the dynamic part is minus the static share.
+                    out.force_dyn[j] = -self._static[j]
+                    out.force[j] = 0.0
         np.greater(out.force, 0.0, out=out.contact)
         np.maximum(out.force, 0.0, out=out.force)
         out.speed = self._speed

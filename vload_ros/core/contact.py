@@ -1,0 +1,403 @@
+"""Unilateral tyre contact: a tyre that would pull on the road leaves it (wheel lift-off).
+
+Physics
+-------
+The linear tyre force of the models (compression positive, N) and the tyre spring compression
+(m, the static deflection S_w / k_w included) are, per tyre w::
+
+    F_w     = S_w + k_w (y_w - R_w x) + c_w (y'_w - R_w x')
+    delta_w = y_w - R_w x + S_w / k_w
+
+(S_w the static share, R_w the point the tyre spring acts on; for 1dof and hcm2 the suspension is
+the tyre). A tyre presses on the road while ``delta_w > 0`` and ``F_w > 0``; otherwise its spring
+and damper do not act and it carries nothing: the contact force is max(F_w, 0) for delta_w > 0 and
+0 for delta_w <= 0 (a no-tension Kelvin-Voigt contact). The contact mode of a vehicle is the set of
+airborne tyres (bit w of ``mode`` set: tyre w off the road; mode 0: all on the road, the paper's
+linear model). Transitions:
+
+* lift-off: F_w falls to 0. With tyre damping the spring is then still compressed (delta_w =
+  -c_w delta'_w / k_w > 0): the damper unloads the tyre first, and the force stays continuous.
+* landing: delta_w and F_w both positive again: either the wheel meets the road (delta_w rises
+  through 0; the force jumps to c_w delta'_w, the damper's impact), or F_w rises back through 0
+  while the spring is still compressed (the force is continuous).
+
+In the equilibrium coordinates of the models an airborne tyre w removes k_w R_w^T R_w from K,
+c_w R_w^T R_w from C, its columns k_w R_w^T of K_y and c_w R_w^T of C_y, and adds the constant
+generalized force -S_w R_w^T (the static share it no longer carries; gravity still acts). Each
+mode is linear, M x'' + C_m x' + K_m x = C_y,m y' + K_y,m y + f_m, integrated exactly per step
+like the linear model (``discretize.hermite_step``: the cubic Hermite input hold plus the constant
+f_m held exactly), so the whole motion is exact piecewise: only the switching instants have to be
+found.
+
+Events
+------
+Each tyre has a signed distance to its switching surface (m)::
+
+    in contact: d_w = F_w / k_w               (lift-off where d_w <= 0)
+    airborne:   d_w = max(-delta_w, -F_w / k_w)  (landing where d_w < 0)
+
+A step of the current mode (one cached exact discretization per mode and dt) is checked at its
+end. If a tyre switched, the switching instant is located inside the step by regula falsi with the
+Illinois modification (bisection when it stalls) on the sub-step length tau: each trial integrates
+the sub-step [t_a, t_a + tau] exactly (an exact discretization of that length computed on the fly,
+``discretize.hermite_propagate``, with the road input over the sub-step again the cubic Hermite
+through y, y' at its ends: the road is known at every chainage), until the bracket is shorter than
+``tol`` (default 1e-10 s). The rest of the step is then integrated in the new mode the same way,
+and the search repeats if another switch happens (at most ``max_events`` per step). A tyre
+that switches and switches back between two checks (a contact or a flight shorter than the
+remaining step, i.e. a grazing contact) is not seen.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from functools import lru_cache
+from typing import Callable, NamedTuple
+
+import numpy as np
+
+from .discretize import discretize, hermite_step, state_scale
+from .models import VehicleModel
+
+#: Default tolerance on an event time, s.
+EVENT_TOL = 1e-10
+#: Most contact events located within one step (a Zeno-like sequence is cut there).
+MAX_EVENTS_PER_STEP = 32
+#: Largest 1-norm of the scaled M = A h for the Taylor (Horner) sub-step.
+_SERIES_NORM_LIMIT = 0.5
+_INV_FACTORIAL = np.array([1.0 / math.factorial(k) for k in range(70)])
+#: Row k: the weights of [s0, g_0, g_1, g_2, g_3] in a_k = s0 / k! + sum_j j! g_j / (k + j + 1)!.
+_SERIES_COEF = np.array([[_INV_FACTORIAL[k], _INV_FACTORIAL[k + 1], _INV_FACTORIAL[k + 2],
+                          2.0 * _INV_FACTORIAL[k + 3], 6.0 * _INV_FACTORIAL[k + 4]]
+                         for k in range(61)])
+
+
+class ContactEvent(NamedTuple):
+    """One contact switch: time (s), tyre index, ``'lift-off'`` or ``'landing'``."""
+
+    t: float
+    wheel: int
+    kind: str
+
+
+@dataclasses.dataclass(eq=False)
+class ContactMode:
+    """The linear model of one contact mode (bit w of ``mode``: tyre w airborne).
+
+    ``A``, ``B``, ``f``: s' = A s + B [y, y'] + f with s = [x, x'] (f from the static shares the
+    airborne tyres no longer carry); ``accel`` (n x (2n + 2w)) and ``accel_f`` (n,):
+    x'' = accel @ [x, x', y, y'] + accel_f.
+    """
+
+    mode: int
+    airborne: tuple[bool, ...]
+    K: np.ndarray
+    C: np.ndarray
+    K_y: np.ndarray
+    C_y: np.ndarray
+    f_gen: np.ndarray          # (n,) constant generalized force, N (N m for theta)
+    A: np.ndarray
+    B: np.ndarray
+    f: np.ndarray              # (2n,) = [0, M^-1 f_gen]
+    accel: np.ndarray
+    accel_f: np.ndarray
+    scale: np.ndarray          # state scaling [x, x' / omega0] of the series
+    a_scaled: np.ndarray       # D A D^-1
+    a_norm: float              # 1-norm of a_scaled
+    b_t: np.ndarray            # B^T = [B_y^T; B_d^T] (2w x 2n)
+    linear: VehicleModel | None = None   # mode 0: the model (its DiscreteModel is the step)
+    _steps: dict = dataclasses.field(default_factory=dict)
+
+    def step_matrix(self, dt: float) -> np.ndarray:
+        """Exact step over ``dt`` (cached): s1 = S @ [s0, y0, y'0, y1, y'1, 1]."""
+        mat = self._steps.get(dt)
+        if mat is None:
+            if self.linear is not None:
+                # All tyres on the road: the model's own DiscreteModel, no constant forcing.
+                d = discretize(self.linear, dt)
+                phi, gamma, gamma_f = d.Phi, d.Gamma, np.zeros(d.Phi.shape[0])
+            else:
+                phi, gamma, gamma_f = hermite_step(self.A, self.B, dt, self.f)
+            mat = np.ascontiguousarray(np.hstack([phi, gamma, gamma_f[:, None]]))
+            mat.setflags(write=False)
+            self._steps[dt] = mat
+        return mat
+
+    def propagate(self, h: float, s0: np.ndarray, u0: np.ndarray, u1: np.ndarray) -> np.ndarray:
+        """Exact state after a sub-step of length ``h`` (s) from ``s0``, input u0 -> u1 (Hermite).
+
+        Same result as ``hermite_propagate`` (the Taylor series of the normalized-time step summed
+        by Horner's rule in the scaled state), with the per-mode work done once.
+        """
+        n2 = s0.shape[0]
+        if n2 == 0:
+            return np.zeros(0)
+        rho = h * self.a_norm
+        if not rho <= _SERIES_NORM_LIMIT:
+            phi, gamma, gamma_f = hermite_step(self.A, self.B, h, self.f)
+            return phi @ s0 + gamma @ np.concatenate([u0, u1]) + gamma_f
+        w = u0.shape[0] // 2
+        # Taylor coefficients c_0..c_3 of the Hermite cubic in sigma = tau / h, per tyre, and the
+        # forcing of sigma^j, g_j = h B_y c_j + B_d (j + 1) c_{j+1} (+ h f for j = 0), as one
+        # product [h c_j, (j + 1) c_{j+1}] @ [B_y^T; B_d^T].
+        coef = np.empty((4, 2 * w))
+        y0 = u0[:w]
+        hd0 = h * u0[w:]
+        hd1 = h * u1[w:]
+        dy = u1[:w] - y0
+        c2 = 3.0 * dy - 2.0 * hd0 - hd1
+        c3 = hd0 + hd1 - 2.0 * dy
+        coef[0, :w] = h * y0
+        coef[0, w:] = hd0
+        coef[1, :w] = h * hd0
+        coef[1, w:] = 2.0 * c2
+        coef[2, :w] = h * c2
+        coef[2, w:] = 3.0 * c3
+        coef[3, :w] = h * c3
+        coef[3, w:] = 0.0
+        vec = np.empty((5, n2))
+        vec[0] = s0
+        np.matmul(coef, self.b_t, out=vec[1:])
+        vec[1] += h * self.f
+        vec *= self.scale
+        sc = self.scale
+        k_max, term = 0, 1.0
+        while term > 1.4e-17 and k_max < 60:
+            k_max += 1
+            term *= rho / k_max
+        # s(h) = sum_k M^k a_k, a_k = s0 / k! + sum_j j! g_j / (k + j + 1)!, Horner's rule.
+        ak = _SERIES_COEF[:k_max + 1] @ vec
+        mt = self.a_scaled * h
+        r = ak[k_max]
+        for k in range(k_max - 1, -1, -1):
+            r = mt @ r
+            r += ak[k]
+        return r / sc
+
+
+@lru_cache(maxsize=64)
+def contact_model(model: VehicleModel) -> ContactModel:
+    """The ContactModel of ``model`` (cached per model, like ``discretize``)."""
+    return ContactModel(model)
+
+
+def _check_tyre_columns(model: VehicleModel) -> None:
+    """The tyre columns of K_y, C_y must be k_w R_w^T, c_w R_w^T (true for every model)."""
+    for j in range(model.n_wheels):
+        for name, mat, coef in (('K_y', model.K_y, model.tyre_k),
+                                ('C_y', model.C_y, model.tyre_c)):
+            expect = coef[j] * model.R[j]
+            scale = max(float(np.max(np.abs(expect))), 1e-300)
+            if np.max(np.abs(mat[:, j] - expect)) > 1e-12 * scale:
+                raise ValueError(f'{model.kind}: column {j} of {name} is not the tyre\'s '
+                                 f'{name[0].lower()}_w R_w^T; lift-off cannot be modelled')
+
+
+class ContactModel:
+    """Contact modes of one model, their exact steps and the event location (see the module doc).
+
+    ``distances(mode, s, u)`` returns the signed distances d_w (m) and the tyres that switch
+    there; ``advance`` integrates one step with its contact events.
+    """
+
+    def __init__(self, model: VehicleModel) -> None:
+        self.model = model
+        n, w = model.n_dof, model.n_wheels
+        self.n_dof, self.n_wheels = n, w
+        if n:
+            _check_tyre_columns(model)
+        self.static = np.asarray(model.static_loads, dtype=float)
+        self.k = np.asarray(model.tyre_k, dtype=float)
+        self.c = np.asarray(model.tyre_c, dtype=float)
+        r = np.asarray(model.R, dtype=float)
+        self.R = r
+        self._minv = np.linalg.inv(model.M) if n else np.zeros((0, 0))
+        # [F_w - S_w; delta_w - S_w / k_w] = guard_map @ [x, x', y, y'].
+        eye = np.eye(w)
+        force = np.hstack([-self.k[:, None] * r, -self.c[:, None] * r, np.diag(self.k),
+                           np.diag(self.c)])
+        gap = np.hstack([-r, np.zeros((w, n)), eye, np.zeros((w, w))])
+        self.guard_map = np.ascontiguousarray(np.vstack([force, gap]))
+        self.guard_offset = np.concatenate([self.static, self.static / self.k])
+        self._modes: dict[int, ContactMode] = {}
+
+    def prepare(self, dt: float) -> None:
+        """Build every contact mode and its exact step at ``dt`` now (a few expm, done once)."""
+        if self.n_dof:
+            for mode in range(self.n_modes):
+                self.mode(mode).step_matrix(dt)
+
+    @property
+    def n_modes(self) -> int:
+        """Number of contact modes, 2^n_wheels."""
+        return 1 << self.n_wheels
+
+    def mode(self, mode: int) -> ContactMode:
+        """The linear model of contact mode ``mode`` (cached)."""
+        cached = self._modes.get(mode)
+        if cached is not None:
+            return cached
+        if not 0 <= mode < self.n_modes:
+            raise ValueError(f'contact mode must be in [0, {self.n_modes}), got {mode!r}')
+        m = self.model
+        n, w = self.n_dof, self.n_wheels
+        air = tuple(bool((mode >> j) & 1) for j in range(w))
+        kk, cc = np.array(m.K, dtype=float), np.array(m.C, dtype=float)
+        k_y, c_y = np.array(m.K_y, dtype=float), np.array(m.C_y, dtype=float)
+        f_gen = np.zeros(n)
+        for j in range(w):
+            if air[j]:
+                rj = self.R[j]
+                kk -= self.k[j] * np.outer(rj, rj)
+                cc -= self.c[j] * np.outer(rj, rj)
+                k_y[:, j] = 0.0
+                c_y[:, j] = 0.0
+                f_gen -= self.static[j] * rj
+        minv = self._minv
+        a = np.zeros((2 * n, 2 * n))
+        a[:n, n:] = np.eye(n)
+        a[n:, :n] = -minv @ kk
+        a[n:, n:] = -minv @ cc
+        b = np.zeros((2 * n, 2 * w))
+        b[n:, :w] = minv @ k_y
+        b[n:, w:] = minv @ c_y
+        f = np.concatenate([np.zeros(n), minv @ f_gen])
+        accel = np.hstack([-minv @ kk, -minv @ cc, minv @ k_y, minv @ c_y])
+        scale = state_scale(a) if n else np.zeros(0)
+        a_scaled = (scale[:, None] * a) / scale[None, :] if n else a
+        a_norm = float(np.abs(a_scaled).sum(axis=0).max()) if n else 0.0
+        for arr in (kk, cc, k_y, c_y, f_gen, a, b, f, accel):
+            arr.setflags(write=False)
+        cm = ContactMode(mode, air, kk, cc, k_y, c_y, f_gen, a, b, f, accel, minv @ f_gen,
+                         scale, a_scaled, a_norm, np.ascontiguousarray(b.T),
+                         m if mode == 0 else None)
+        self._modes[mode] = cm
+        return cm
+
+    # -- guards ------------------------------------------------------------------------------
+    def forces(self, s: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Linear tyre forces F_w (N) and spring compressions delta_w (m) at state s, input u."""
+        g = self.guard_map @ np.concatenate([s, u]) + self.guard_offset
+        w = self.n_wheels
+        return g[:w], g[w:]
+
+    def distances(self, mode: int, s: np.ndarray, u: np.ndarray) -> tuple[list, list]:
+        """Signed distances d_w (m) to the switching surfaces, and the tyres that switch here."""
+        force, gap = self.forces(s, u)
+        d, switched = [], []
+        for j in range(self.n_wheels):
+            fk = float(force[j]) / self.k[j]
+            if (mode >> j) & 1:
+                dj = max(-float(gap[j]), -fk)
+                if dj < 0.0:
+                    switched.append(j)
+            else:
+                dj = fk
+                if dj <= 0.0:
+                    switched.append(j)
+            d.append(dj)
+        return d, switched
+
+    def mode_of_state(self, s: np.ndarray, u: np.ndarray) -> int:
+        """The contact mode a state is in: tyre w airborne unless delta_w > 0 and F_w > 0."""
+        force, gap = self.forces(s, u)
+        mode = 0
+        for j in range(self.n_wheels):
+            if not (force[j] > 0.0 and gap[j] > 0.0):
+                mode |= 1 << j
+        return mode
+
+    # -- one step with events -------------------------------------------------------------
+    def advance(self, mode: int, dt: float, s0: np.ndarray, u0: np.ndarray, u1: np.ndarray,
+                road_at: Callable[[float], np.ndarray], t0: float = 0.0,
+                s_end: np.ndarray | None = None, tol: float = EVENT_TOL,
+                max_events: int = MAX_EVENTS_PER_STEP
+                ) -> tuple[np.ndarray, int, list[ContactEvent]]:
+        """Integrate one step of ``dt`` from state ``s0`` in contact mode ``mode``.
+
+        ``u0``, ``u1``: road input [y, y'] per tyre at the step's start and end;
+        ``road_at(tau)`` returns it at ``tau`` s into the step; ``t0`` the start time (for the
+        event times); ``s_end`` the end state in ``mode`` if already known. Returns the end state,
+        the end mode and the events, in time order.
+        """
+        events: list[ContactEvent] = []
+        ta, sa, ua, mode_a = 0.0, s0, u0, mode
+        da = None
+        while True:
+            cm = self.mode(mode_a)
+            if ta == 0.0:
+                sb = s_end if s_end is not None else (
+                    cm.step_matrix(dt) @ np.concatenate([s0, u0, u1, [1.0]]))
+            else:
+                sb = cm.propagate(dt - ta, sa, ua, u1)
+            db, switched = self.distances(mode_a, sb, u1)
+            if not switched or len(events) >= max_events:
+                return sb, mode_a, events
+            if da is None:
+                da, _ = self.distances(mode_a, sa, ua)
+            b, db, sb, ub, switched = self._locate(
+                cm, mode_a, ta, sa, ua, da, dt, db, sb, u1, switched, road_at, tol)
+            for j in switched:
+                kind = 'landing' if (mode_a >> j) & 1 else 'lift-off'
+                events.append(ContactEvent(float(t0 + b), j, kind))
+                mode_a ^= 1 << j
+            ta, sa, ua = b, sb, ub
+            if ta >= dt:
+                return sa, mode_a, events
+            da, _ = self.distances(mode_a, sa, ua)
+
+    def _locate(self, cm: ContactMode, mode: int, ta: float, sa, ua, da: list, tb: float,
+                db: list, sb, ub, switched: list, road_at, tol: float):
+        """Earliest switching instant in (ta, tb]: regula falsi / Illinois, bisection fallback.
+
+        Returns the right end b of the final bracket (where the tyres switched) with the
+        distances, state and input there and the tyres that switch at b.
+        """
+        a, fa_vec = ta, da
+        b, fb_vec = tb, db
+
+        def earliest(cands, fl, fr, left, right):
+            best, best_t = cands[0], math.inf
+            for j in cands:
+                den = fl[j] - fr[j]
+                est = left + (right - left) * (fl[j] / den if den > 0.0 else 0.5)
+                if est < best_t:
+                    best, best_t = j, est
+            return best
+
+        target = earliest(switched, fa_vec, fb_vec, a, b)
+        fa, fb = fa_vec[target], fb_vec[target]
+        side = 0
+        width_prev = [math.inf, math.inf]
+        for _ in range(200):
+            width = b - a
+            if width <= tol:
+                break
+            if width > 0.5 * width_prev[0]:
+                tau = 0.5 * (a + b)            # Illinois stalled over two iterations: bisect
+            else:
+                den = fa - fb
+                tau = a + width * (fa / den) if den > 0.0 else 0.5 * (a + b)
+            width_prev = [width_prev[1], width]
+            margin = 0.25 * tol
+            tau = min(max(tau, a + margin), b - margin)
+            u_t = road_at(tau)
+            s_t = cm.propagate(tau - ta, sa, ua, u_t)
+            d_t, sw_t = self.distances(mode, s_t, u_t)
+            if sw_t:
+                if target not in sw_t:
+                    target = earliest(sw_t, fa_vec, d_t, a, tau)
+                    fa = fa_vec[target]
+                    side = 0
+                b, fb_vec, sb, ub, switched = tau, d_t, s_t, u_t, sw_t
+                fb = d_t[target]
+                if side == 1:
+                    fa *= 0.5
+                side = 1
+            else:
+                a, fa_vec = tau, d_t
+                fa = d_t[target]
+                if side == -1:
+                    fb *= 0.5
+                side = -1
+        return b, fb_vec, sb, ub, switched

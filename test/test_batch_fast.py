@@ -226,3 +226,25 @@ def test_released_chunks_are_recycled_kept_ones_are_not(rough_road, monkeypatch)
                                           err_msg=name)
     for i, col in kept_cols:
         np.testing.assert_array_equal(col, whole['F_rear'][250 * i:250 * (i + 1)])
+
+
+def test_a_later_run_reuses_the_released_arrays_of_an_earlier_one(rough_road, monkeypatch):
+    model = build_model('qcm')
+    for _ in simulate_chunks(model, rough_road, SPEED, 1.0, DT, chunk_steps=300):
+        pass                                             # every chunk released at once
+    reused = []
+    take = batch._Recycler.take
+
+    def counting_take(self, specs):
+        held = len(self._sets)
+        arrays = take(self, specs)
+        reused.append(len(self._sets) < held)
+        return arrays
+
+    monkeypatch.setattr(batch._Recycler, 'take', counting_take)
+    first = list(simulate_chunks(model, rough_road, SPEED, 1.0, DT, chunk_steps=300))
+    assert reused[0]                                     # the first chunk already reuses
+    again = list(simulate_chunks(model, rough_road, SPEED, 1.0, DT, chunk_steps=300))
+    for a, b in zip(first, again):                       # kept chunks untouched by the rerun
+        for name in output_columns(model):
+            np.testing.assert_array_equal(a[name], b[name], err_msg=name)

@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import dataclasses
 import sys
+import threading
 from functools import lru_cache
 from typing import Iterator
 
@@ -484,18 +485,20 @@ def simulate_chunks(model: VehicleModel, road, speed: float, duration: float, dt
 
 
 class _Recycler:
-    """Arrays of earlier chunks of one run that the consumer has released, for reuse.
+    """Arrays of earlier chunks that the consumer has released, for reuse.
 
-    Fresh memory costs a page fault per 4 KiB page on first touch (1-5 us each on the benchmark
+    Fresh memory costs a page fault per 4 KiB page on first touch (1-10 us each on the benchmark
     VM, as much as computing the chunk), so the output arrays of a chunk are taken from a chunk
     the consumer no longer references, if there is one: every view of an array (a column)
     references the array, so a reference count at its baseline proves that nothing outside this
-    object uses it. Chunks the consumer keeps are never touched; at most ``keep`` released sets
-    are held, and all of them go with the run's generator.
+    object uses it. Chunks the consumer keeps are never touched. At most ``keep`` released sets
+    are held; when the run's generator ends (and this object goes with it) they are left, up to
+    ``_SPARE_BYTES``, to the next run in the same thread, so that repeated runs do not fault.
     """
 
     def __init__(self, keep: int = 3) -> None:
-        self._sets: list[tuple[tuple, tuple]] = []
+        self._sets: list[tuple[tuple, tuple]] = getattr(_SPARE, 'sets', [])
+        _SPARE.sets = []
         self._keep = keep
 
     @staticmethod
@@ -516,6 +519,25 @@ class _Recycler:
         self._sets.append((specs, tuple(arrays)))
         if len(self._sets) > self._keep:
             del self._sets[0]
+
+    def __del__(self) -> None:
+        # The run is over: leave the newest sets, up to _SPARE_BYTES, to the thread's next run.
+        try:
+            spare, size = [], 0
+            for item in reversed(self._sets):
+                size += sum(a.nbytes for a in item[1])
+                if size > _SPARE_BYTES:
+                    break
+                spare.append(item)
+            _SPARE.sets = spare[::-1]
+        except Exception:                        # pragma: no cover - interpreter shutdown
+            pass
+
+
+#: Released output arrays left from one run to the next, per thread (see _Recycler).
+_SPARE = threading.local()
+#: At most this many bytes of them (3 chunks of hcm4 at the default 65536 steps: 37 MB).
+_SPARE_BYTES = 64 << 20
 
 
 def _baseline_refs() -> int:

@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from vload_ros.core.batch import output_columns, simulate, simulate_chunks
 from vload_ros.core.contact import ContactModel
 from vload_ros.core.discretize import discretize
 from vload_ros.core.models import build_model
-from vload_ros.core.road import BumpRoad, SuperposedRoad
+from vload_ros.core.road import BumpRoad, SuperposedRoad, iso8608
 from vload_ros.core.simulate import Stepper
 from vload_ros.core.vehicles import vehicle_params
 
@@ -442,3 +443,72 @@ def test_hermite_step_with_constant_forcing_and_tiny_steps():
         exact = phi @ s0 + gamma @ np.concatenate([u0, u1]) + gamma_f
         got = hermite_propagate(a, b, h, s0, u0, u1, f)
         np.testing.assert_allclose(got, exact, rtol=0, atol=1e-14 * np.abs(exact).max())
+
+
+# -- batch (vload-sim) = Stepper, with lift-off ---------------------------------------------------
+
+def _assert_same_columns(fast, ref, model):
+    assert list(fast) == output_columns(model)
+    for name in output_columns(model):
+        scale = max(float(np.max(np.abs(ref[name]))), 1e-300)
+        np.testing.assert_allclose(fast[name], ref[name], rtol=0, atol=1e-10 * scale,
+                                   err_msg=name)
+        assert fast[name].dtype == ref[name].dtype, name
+    for wheel in model.wheel_names:
+        np.testing.assert_array_equal(fast[f'contact_{wheel}'], ref[f'contact_{wheel}'])
+
+
+def _joined(model, road, speed, duration, chunk_steps, method='fast', start_x=0.0):
+    parts = list(simulate_chunks(model, road, speed, duration, DT, start_x,
+                                 chunk_steps=chunk_steps, method=method))
+    assert all(0 < len(p['t']) <= chunk_steps for p in parts)
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
+@pytest.mark.parametrize('kind, road', CASES, ids=lambda c: getattr(c, 'height', c))
+def test_batch_fast_path_equals_the_stepper_through_lift_off(kind, road):
+    model = build_model(kind)
+    ref = simulate(model, road, SPEED, T_END, DT, method='step')
+    _, samples = run_stepper(kind, road, SPEED, int(round(T_END / DT)))
+    np.testing.assert_array_equal(ref['F_' + model.wheel_names[0]], samples['F'][:, 0])
+    for chunk_steps in (7, 333, 1 << 16):
+        fast = _joined(model, road, SPEED, T_END, chunk_steps)
+        _assert_same_columns(fast, ref.data, model)
+
+
+@pytest.mark.parametrize('kind', ('qcm', 'hcm4'))
+def test_batch_on_a_rough_road_with_many_lift_offs(kind):
+    """ISO 8608 class E at 30 m/s: dozens of flights; fast = step, counts = Stepper's events."""
+    model = build_model(kind)
+    road = iso8608('E', length=400.0, dx=0.05, seed=3, x0=-5.0)
+    duration = 10.0
+    ref = simulate(model, road, 30.0, duration, DT, method='step')
+    fast = simulate(model, road, 30.0, duration, DT)
+    _assert_same_columns(fast.data, ref.data, model)
+    st = Stepper(model, road, 30.0, DT)
+    for _ in range(int(round(duration / DT))):
+        st.step()
+    flights = 0
+    for j, wheel in enumerate(model.wheel_names):
+        c = fast[f'contact_{wheel}'].astype(bool)
+        transitions = int(np.count_nonzero(c[:-1] & ~c[1:]))
+        assert transitions >= 5
+        flights += transitions
+        # The samples see every flight but those that begin and end inside one step.
+        assert transitions <= st.lift_offs[j] <= transitions + 2
+    assert flights >= 80
+    assert np.all(fast['F_' + model.wheel_names[0]] >= 0.0)
+    inertia = sum(m * fast[f'{dof}_ddot'] for m, dof in zip(model.vertical_masses,
+                                                            model.dof_names))
+    total = sum(fast[f'Fdyn_{w}'] for w in model.wheel_names)
+    np.testing.assert_allclose(total, inertia, rtol=0, atol=1e-9 * model.weight)
+
+
+def test_batch_with_a_wheel_off_the_road_at_the_start():
+    """Starting on the steep flank of a pothole: the tyre is unloaded at t = 0 already."""
+    model = build_model('qcm')
+    road = BumpRoad(-0.1, 0.3, -0.05)
+    ref = simulate(model, road, 30.0, 0.5, DT, method='step')
+    assert ref['contact_wheel'][0] == 0
+    for chunk_steps in (5, 1 << 16):
+        _assert_same_columns(_joined(model, road, 30.0, 0.5, chunk_steps), ref.data, model)

@@ -38,6 +38,14 @@ general path (no-ops on the grid) are skipped; off the grid the road's own metho
 probe at the start of every run checks the bit-identity against the road's methods and falls back
 to them if road.py's interpolation changed. Any other road is evaluated by its own methods.
 
+Wheel lift-off (``contact.py``): the fast path is the linear model (every tyre on the road) and
+is used while every tyre force at the samples is positive. From the sample before the first one
+that is not, the Stepper integrates the contact events exactly (started with ``set_state`` from
+the fast path's state there) until every tyre is on the road again at a sample; the fast path
+resumes from the Stepper's state at that sample, with a short first chunk (``_RESUME_STEPS``)
+growing back to ``chunk_steps``. So both methods give the same results with lift-off too, and a
+run without any costs only one check of the contact flags per chunk.
+
 Working memory is O(chunk_steps): the output columns of a chunk are views of a few chunk-sized
 arrays, plus the block matrix (about 5 values per step) and the road temporaries of one
 ``_ROAD_ROWS`` sub-block; ``simulate`` fills preallocated result arrays chunk by chunk. Every BLAS
@@ -72,6 +80,9 @@ _ROAD_ROWS = 16384
 _GEMM_STEPS = 7168
 #: Steps per product for the algebraic outputs (x'', Fdyn).
 _ALG_ROWS = 4096
+#: Steps of the first fast chunk after the Stepper handed back (then x4 per chunk up to
+#: chunk_steps): on a road with frequent lift-offs a long chunk would mostly be recomputed.
+_RESUME_STEPS = 256
 #: Largest condition number of the eigenvector matrix for the modal recursion; above it the Schur
 #: form is used. The modal path's deviation from the step-by-step recurrence grows like
 #: eps * cond(V) * (number of blocks over which a mode decays).
@@ -586,12 +597,17 @@ def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan):
     gemm_blocks = max(1, _GEMM_STEPS // L)
     evaluate = _road_evaluator(road)
     # Not part of the output, reused from chunk to chunk: the block matrix and a chainage row.
-    nb_max = min(chunk_steps, total) // L + 1
+    nb_max = min(chunk_steps + 1, total) // L + 1
     xbuf = np.empty((nb_max, nu * L + plan.nz))
     front_buf = np.empty(nb_max * L)
     recycler = _Recycler()
-    for first in range(0, total, chunk_steps):
-        size = min(chunk_steps, total - first)
+    # Lift-off: the fast path is the linear model, valid while every tyre force is positive. From
+    # the sample before one is not, the Stepper (exact contact events) takes over until every tyre
+    # is on the road again; the fast path resumes from its state at that sample (``skip`` = 1: the
+    # chunk's first row is the Stepper's), with short chunks growing back to chunk_steps.
+    first, skip, grow, prev, stepper = 0, 0, chunk_steps, None, None
+    while first < total:
+        size = min(grow + skip, total - first)
         # Blocks cover the chunk plus the first step of the next one (its start state).
         nb = size // L + 1
         rows = nb * L
@@ -610,74 +626,113 @@ def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan):
             # The chunk starts from the carried state itself (exactly 0 at rest), not its
             # reconstruction from modal coordinates.
             su[:ns, 0] = state
-            state = su[:ns, size].copy()
         for r0 in range(0, rows, _ALG_ROWS):
             r1 = min(r0 + _ALG_ROWS, rows)
             np.matmul(algebraic, su[:, r0:r1], out=alg[:, r0:r1])
         np.add(alg[n:, :size], static, out=ftot)
         np.greater(ftot, 0.0, out=cbool)
+        # First sample (after the skipped one) where a tyre force is not positive, else size.
+        lift = size
+        if ns and not cbool[:, skip:].all():
+            lift = skip + int(np.argmin(cbool[:, skip:].all(axis=0)))
+        if lift == size:
+            state = su[:ns, size].copy()
+            prev = su[:ns, size - 1].copy()
+        else:
+            before = su[:ns, lift - 1].copy() if lift else prev
         np.maximum(ftot, 0.0, out=ftot)
         contact = cbool.view(np.int8)
-        cols = {'t': t[:size]}
+        cols = {'t': t[skip:lift]}
         for i, dof in enumerate(model.dof_names):
-            cols[dof] = su[i, :size]
-            cols[f'{dof}_dot'] = su[n + i, :size]
-            cols[f'{dof}_ddot'] = alg[i, :size]
+            cols[dof] = su[i, skip:lift]
+            cols[f'{dof}_dot'] = su[n + i, skip:lift]
+            cols[f'{dof}_ddot'] = alg[i, skip:lift]
         for j, wheel in enumerate(model.wheel_names):
-            cols[f'x_{wheel}'] = wx[j, :size]
-            cols[f'y_{wheel}'] = su[ns + j, :size]
-            cols[f'F_{wheel}'] = ftot[j]
-            cols[f'Fdyn_{wheel}'] = alg[n + j, :size]
-            cols[f'contact_{wheel}'] = contact[j]
+            cols[f'x_{wheel}'] = wx[j, skip:lift]
+            cols[f'y_{wheel}'] = su[ns + j, skip:lift]
+            cols[f'F_{wheel}'] = ftot[j, skip:lift]
+            cols[f'Fdyn_{wheel}'] = alg[n + j, skip:lift]
+            cols[f'contact_{wheel}'] = contact[j, skip:lift]
         recycler.give(specs, (t, wx, su, alg, ftot, cbool))
         # Drop this frame's own references, so that only the consumer's count.
         del t, wx, su, alg, ftot, cbool, contact, x
-        yield cols
+        if lift > skip:
+            yield cols
         del cols
+        if lift == size:
+            first += size
+            skip, grow = 0, min(4 * grow, chunk_steps)
+            continue
+        if stepper is None:
+            stepper = Stepper(model, road, speed, d.dt, start_x)
+        if before is None:                       # a tyre is off the road at t = 0
+            stepper.set_state(state, 0)
+            rows_from = 0
+        else:
+            stepper.set_state(before, first + lift - 1, mode=0)
+            rows_from = first + lift
+        yield from _stepper_rows(stepper, rows_from, total, chunk_steps, until_contact=True)
+        if stepper.mode:                         # the run ended with a tyre in the air
+            return
+        first, state, prev = stepper.step_count, stepper.state.copy(), None
+        skip, grow = 1, min(_RESUME_STEPS, chunk_steps)
 
 
 def _chunks_stepper(model, road, speed, dt, start_x, n_steps, chunk_steps):
     stepper = Stepper(model, road, speed, dt, start_x)
+    yield from _stepper_rows(stepper, 0, n_steps + 1, chunk_steps, until_contact=False)
+
+
+def _stepper_rows(stepper: Stepper, first: int, total: int, chunk_steps: int,
+                  until_contact: bool) -> Iterator[dict[str, np.ndarray]]:
+    """Columns of samples ``first`` .. from the Stepper's outputs, in chunks of chunk_steps.
+
+    The Stepper is at sample ``first`` (then its outputs come first) or at ``first - 1``. Stops
+    after the last sample (``total - 1``) or, with ``until_contact``, after the first sample with
+    every tyre on the road (the Stepper stays there).
+    """
+    model = stepper.model
     n, w = model.n_dof, model.n_wheels
     out = None
-    for first in range(0, n_steps + 1, chunk_steps):
-        last = min(first + chunk_steps, n_steps + 1)
-        size = last - first
-        t = np.empty(size)
-        states = np.empty((size, 2 * n))
-        u = np.empty((size, 2 * w))
-        wx = np.empty((size, w))
-        for i in range(size):
-            if first + i > 0:
+    done = False
+    while not done:
+        size = min(chunk_steps, total - first)
+        vals = np.empty((1 + 3 * n + 4 * w, size))     # t, x, x', x'', wheel x, y, F, Fdyn
+        contact = np.empty((w, size), dtype=np.int8)
+        filled = 0
+        while filled < size:
+            if stepper.step_count < first + filled:
                 stepper.step()
             out = stepper.outputs(out)
-            t[i] = out.t
-            states[i, :n] = out.x
-            states[i, n:] = out.xdot
-            u[i, :w] = out.wheel_y
-            u[i, w:] = out.wheel_ydot
-            wx[i] = out.wheel_x
-        yield _columns(model, OutputMap(model), t, states, u, wx)
-
-
-def _columns(model, outmap, t, states, u, wx) -> dict[str, np.ndarray]:
-    n = model.n_dof
-    xu = np.hstack([states, u])
-    acc = xu @ outmap.accel.T
-    fdyn = xu @ outmap.force.T
-    ftot = model.static_loads[None, :] + fdyn
-    cols = {'t': t}
-    for i, dof in enumerate(model.dof_names):
-        cols[dof] = states[:, i]
-        cols[f'{dof}_dot'] = states[:, n + i]
-        cols[f'{dof}_ddot'] = acc[:, i]
-    for j, wheel in enumerate(model.wheel_names):
-        cols[f'x_{wheel}'] = wx[:, j]
-        cols[f'y_{wheel}'] = u[:, j]
-        cols[f'F_{wheel}'] = np.maximum(ftot[:, j], 0.0)
-        cols[f'Fdyn_{wheel}'] = fdyn[:, j]
-        cols[f'contact_{wheel}'] = (ftot[:, j] > 0.0).astype(np.int8)
-    return cols
+            col = vals[:, filled]
+            col[0] = out.t
+            col[1:1 + n] = out.x
+            col[1 + n:1 + 2 * n] = out.xdot
+            col[1 + 2 * n:1 + 3 * n] = out.xddot
+            o = 1 + 3 * n
+            col[o:o + w] = out.wheel_x
+            col[o + w:o + 2 * w] = out.wheel_y
+            col[o + 2 * w:o + 3 * w] = out.force
+            col[o + 3 * w:o + 4 * w] = out.force_dyn
+            contact[:, filled] = out.contact
+            filled += 1
+            if until_contact and stepper.mode == 0:
+                break
+        first += filled
+        done = first >= total or (until_contact and stepper.mode == 0)
+        cols = {'t': vals[0, :filled]}
+        for i, dof in enumerate(model.dof_names):
+            cols[dof] = vals[1 + i, :filled]
+            cols[f'{dof}_dot'] = vals[1 + n + i, :filled]
+            cols[f'{dof}_ddot'] = vals[1 + 2 * n + i, :filled]
+        o = 1 + 3 * n
+        for j, wheel in enumerate(model.wheel_names):
+            cols[f'x_{wheel}'] = vals[o + j, :filled]
+            cols[f'y_{wheel}'] = vals[o + w + j, :filled]
+            cols[f'F_{wheel}'] = vals[o + 2 * w + j, :filled]
+            cols[f'Fdyn_{wheel}'] = vals[o + 3 * w + j, :filled]
+            cols[f'contact_{wheel}'] = contact[j, :filled]
+        yield cols
 
 
 def simulate(model: VehicleModel, road, speed: float, duration: float, dt: float = 1e-3,

@@ -42,7 +42,7 @@ Illinois modification (bisection when it stalls) on the sub-step length tau: eac
 the sub-step [t_a, t_a + tau] exactly (an exact discretization of that length computed on the fly,
 ``discretize.hermite_propagate``, with the road input over the sub-step again the cubic Hermite
 through y, y' at its ends: the road is known at every chainage), until the bracket is shorter than
-``tol`` (default 1e-10 s). The rest of the step is then integrated in the new mode the same way,
+``tol`` (default 1e-12 s). The rest of the step is then integrated in the new mode the same way,
 and the search repeats if another switch happens (at most ``max_events`` per step). A tyre
 that switches and switches back between two checks (a contact or a flight shorter than the
 remaining step, i.e. a grazing contact) is not seen.
@@ -60,7 +60,7 @@ from .discretize import discretize, hermite_step, state_scale
 from .models import VehicleModel
 
 #: Default tolerance on an event time, s.
-EVENT_TOL = 1e-10
+EVENT_TOL = 1e-12
 #: Most contact events located within one step (a Zeno-like sequence is cut there).
 MAX_EVENTS_PER_STEP = 32
 #: Largest 1-norm of the scaled M = A h for the Taylor (Horner) sub-step.

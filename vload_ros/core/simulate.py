@@ -132,19 +132,21 @@ class Stepper:
     def reset(self, t: float = 0.0, front_x: float | None = None) -> None:
         """Return to rest (static equilibrium) at time ``t`` with the front tyre at ``front_x``.
 
-        All tyres are on the road again and the lift-off counters and event log are cleared.
+        The tyres are on the road (unless the road input there unloads one already) and the
+        lift-off counters and event log are cleared.
         """
         self.step_count = 0
         self._t0 = float(t)
         self._ref_x = self.start_x if front_x is None else float(front_x)
         self._ref_step = 0
         self._state[:] = 0.0
-        self._mode = 0
         w = self.model.n_wheels
         self.lift_offs = np.zeros(w, dtype=np.int64)
         self.landings = np.zeros(w, dtype=np.int64)
         self.events.clear()
         self._eval_road(self._u, self._front_x(0))
+        # A tyre the road input already unloads at rest (a steep flank under it) starts in the air.
+        self._mode = self.contact_model.mode_of_state(self._state, self._u) if self._n2 else 0
         self._forces_valid = False
 
     def set_state(self, state, step: int | None = None, mode: int | None = None) -> None:

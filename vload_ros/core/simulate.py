@@ -6,9 +6,10 @@ at chainage ``start_x`` and the model at rest in static equilibrium.
 
 Tyres are unilateral (``contact.py``): a tyre whose force would become negative leaves the road
 and lands again, each switch located inside its step and integrated exactly. While all tyres are
-on the road (contact mode 0) a step is the linear model's single matrix-vector product, followed by
-the tyre forces at the new state (which ``outputs`` reuses); only a step in which a force would
-become negative, or one started with a tyre in the air, takes the event path.
+on the road (contact mode 0) a step is still the linear model's single matrix-vector product (the
+step matrix has one more row per tyre, predicting the tyre force at the step's end); only a step
+in which a force would become negative, or one started with a tyre in the air, takes the event
+path.
 """
 from __future__ import annotations
 
@@ -114,14 +115,19 @@ class Stepper:
         self._u = self._z[n2:n2 + w2]
         self._u_next = self._z[n2 + w2:]
         self._xu = self._z[:n2 + w2]
-        # The candidate next [s, u]: the tyre forces are checked there before it is committed.
-        self._z_next = np.zeros(n2 + w2)
-        self._next_state = self._z_next[:n2]
+        # The step matrix with w more rows: the dynamic tyre forces at the step's end,
+        # Fdyn_{k+1} = F_s (Phi s_k + Gamma u) + F_u u_{k+1}, predicted from the same z, so one
+        # product gives the next state and the forces the contact check needs.
         self._step_matrix = np.ascontiguousarray(self.discrete.step_matrix)
+        force = self._outmap.force
+        predict = force[:, :n2] @ self._step_matrix
+        predict[:, n2 + w2:] += force[:, n2:]
+        self._step_aug = np.ascontiguousarray(np.vstack([self._step_matrix, predict]))
+        self._next = np.zeros(n2 + model.n_wheels)
+        self._next_state = self._next[:n2]
+        self._fdyn_next = self._next[n2:]
         self._static = np.asarray(model.static_loads, dtype=float)
         self._neg_static = [-float(v) for v in model.static_loads]
-        self._fdyn = np.zeros(model.n_wheels)
-        self._forces_valid = False           # _fdyn holds the current step's dynamic forces
         self._speed = check_speed(speed)
         self.start_x = float(start_x)
         self.events: collections.deque[ContactEvent] = collections.deque(
@@ -147,7 +153,6 @@ class Stepper:
         self._eval_road(self._u, self._front_x(0))
         # A tyre the road input already unloads at rest (a steep flank under it) starts in the air.
         self._mode = self.contact_model.mode_of_state(self._state, self._u) if self._n2 else 0
-        self._forces_valid = False
 
     def set_state(self, state, step: int | None = None, mode: int | None = None) -> None:
         """Put the model in ``state`` = [x, x'] at step ``step`` (default: the current step).
@@ -169,7 +174,6 @@ class Stepper:
             raise ValueError(f'contact mode must be in [0, {self.contact_model.n_modes}), '
                              f'got {mode!r}')
         self._mode = int(mode)
-        self._forces_valid = False
 
     @property
     def t(self) -> float:
@@ -221,7 +225,6 @@ class Stepper:
     def _input_changed(self) -> None:
         # A jump of the road input (new road, relocation, speed) may lift a tyre or put it back
         # on the road at once: the mode follows the state, as a counted event at this instant.
-        self._forces_valid = False
         if not self._n2:
             return
         mode = self.contact_model.mode_of_state(self._state, self._u)
@@ -256,18 +259,16 @@ class Stepper:
         self._eval_road(self._u_next, self._front_x(self.step_count + 1))
         if self._n2:
             if self._mode == 0:
-                np.dot(self._step_matrix, self._z, out=self._next_state)
-                z_next = self._z_next
-                z_next[self._n2:] = self._u_next
-                np.matmul(self._outmap.force, z_next, out=self._fdyn)
-                # F = static + Fdyn > 0 for every tyre (as Python floats: the same IEEE sums
-                # as outputs' np.add, without the array call).
-                for fdyn, neg_static in zip(self._fdyn.tolist(), self._neg_static):
+                np.dot(self._step_aug, self._z, out=self._next)
+                # Every tyre force static + Fdyn still positive: the linear step stands. (The
+                # prediction may differ from outputs' Fdyn by rounding: at a force within ~1e-12
+                # N of 0 a sample may read F = 0 on the road, as before lift-off was modelled.)
+                for fdyn, neg_static in zip(self._fdyn_next.tolist(), self._neg_static):
                     if not fdyn > neg_static:
                         break
                 else:
-                    self._xu[:] = z_next
-                    self._forces_valid = True
+                    self._state[:] = self._next_state
+                    self._u[:] = self._u_next
                     self.step_count += 1
                     return
                 self._step_events(self._next_state.copy())
@@ -295,7 +296,6 @@ class Stepper:
         self._mode = mode
         for event in events:
             self._record(event)
-        self._forces_valid = False
 
     def _record(self, event: ContactEvent) -> None:
         if event.kind == 'lift-off':
@@ -327,10 +327,7 @@ class Stepper:
         np.add(front, self._offsets, out=out.wheel_x)
         out.wheel_y[:] = self._u[:w]
         out.wheel_ydot[:] = self._u[w:]
-        if self._forces_valid:
-            out.force_dyn[:] = self._fdyn
-        else:
-            np.matmul(self._outmap.force, xu, out=out.force_dyn)
+        np.matmul(self._outmap.force, xu, out=out.force_dyn)
         np.add(m.static_loads, out.force_dyn, out=out.force)
         if mode:
             for j in range(w):

@@ -257,3 +257,21 @@ def test_end_of_road_wrap_continues_and_stop_stops(make_node, ros_executor):
         tick(t)
         spin_until(ros_executor, lambda: False, timeout_s=0.01)
     assert len(points.msgs) == n and points.msgs[-1].point.x > 10.0 - 0.02
+
+
+def test_lift_off_over_a_bump_counted_and_never_pulling(make_node, ros_executor):
+    from vload_ros.core.road import BumpRoad, sample
+    helper = make_node('test_helper')
+    source = RoadSource(helper)
+    wrenches = Recorder(helper, WrenchStamped, 'contact/wheel/wrench')
+    diags = Recorder(helper, DiagnosticArray, '/diagnostics')
+    vehicle(make_node, ('model', 'qcm'), ('speed', 20.0), ('start_x', 5.0))
+    source.publish(sample(BumpRoad(0.05, 0.6, 10.0), 0.0, 0.01, 3001), 1)
+
+    def lifted():
+        return any(kv.key == 'lift_off_events' and int(kv.value) >= 1
+                   for d in diags.msgs for s in d.status for kv in s.values)
+    assert spin_until(ros_executor, lifted, timeout_s=15)
+    fz = np.array([m.wrench.force.z for m in wrenches.msgs])
+    assert np.all(fz <= 0.0)              # the tyre pushes on the road or is in the air
+    assert np.any(fz == 0.0)              # it was in the air

@@ -101,8 +101,8 @@ class VehicleNode(Node):
         self._assembler = RoadAssembler()
         self._stepper: Stepper | None = None
         self._out = None
-        self._contact_prev = None
         self._stopped = False
+        # Lift-offs of earlier runs (the Stepper's own counters restart with a reset).
         self._lift_offs = [0] * self.model.n_wheels
         self._laps = 0
         self._rejected_roads = 0
@@ -218,7 +218,6 @@ class VehicleNode(Node):
             self._stepper = Stepper(self.model, self._driven_road(), self._runtime.speed, self.dt,
                                     self.start_x)
             self._out = self._stepper.outputs()
-            self._contact_prev = self._out.contact.copy()
             self._scheduler.restart()
         else:
             self._stepper.set_road(self._driven_road())
@@ -245,6 +244,7 @@ class VehicleNode(Node):
             if plan.kind is TickKind.RESET:
                 self.get_logger().warning(
                     'clock jumped backwards: vehicle reset to rest at start_x')
+            self._lift_offs = [a + b for a, b in zip(self._lift_offs, stepper.lift_offs)]
             stepper.reset(front_x=self.start_x)
             self._publish_loads(self._scheduler.origin_ns)
             self._publish_body(self._scheduler.origin_ns)
@@ -296,9 +296,6 @@ class VehicleNode(Node):
         for j, pub in enumerate(self._wrench_pubs):
             pub.publish(msgs.wrenches[j])
             self._point_pubs[j].publish(msgs.points[j])
-            if self._contact_prev[j] and not out.contact[j]:
-                self._lift_offs[j] += 1
-            self._contact_prev[j] = out.contact[j]
         cost = self._cost
         cost[1] += t_b - t_a
         cost[2] += perf() - t_b
@@ -357,6 +354,10 @@ class VehicleNode(Node):
             else:
                 status.level, status.message = DiagnosticStatus.OK, 'running'
         ticks = max(self._scheduler.ticks, 1)
+        # Counted by the Stepper at the located instants, so flights between samples count too.
+        lift_offs = list(self._lift_offs)
+        if self._stepper is not None:
+            lift_offs = [a + b for a, b in zip(lift_offs, self._stepper.lift_offs)]
         values = {
             'real_time_factor': f'{rtf:.4f}',
             'step_rate_hz': f'{rate:.1f}',
@@ -365,7 +366,7 @@ class VehicleNode(Node):
             'late_tick_fraction': f'{self._scheduler.late_ticks / ticks:.6f}',
             'skipped_steps': str(self._scheduler.skipped_steps),
             'clock_resets': str(self._scheduler.resets),
-            'lift_off_events': str(sum(self._lift_offs)),
+            'lift_off_events': str(sum(lift_offs)),
             'road_laps': str(self._laps),
             'road_left_m': f'{left:.3f}',
             'road_left_s': f'{left / self._runtime.speed:.3f}' if self._runtime.speed > 0
@@ -378,7 +379,7 @@ class VehicleNode(Node):
             'cost_publishing_us_per_step': f'{publish * per_step:.2f}',
         }
         for j, wheel in enumerate(self.model.wheel_names):
-            values[f'lift_offs_{wheel}'] = str(self._lift_offs[j])
+            values[f'lift_offs_{wheel}'] = str(lift_offs[j])
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.get_clock().now().to_msg()

@@ -55,6 +55,7 @@ their busy-waiting, took the core the rest of the pipeline needed).
 from __future__ import annotations
 
 import dataclasses
+import math
 import sys
 import threading
 from functools import lru_cache
@@ -509,8 +510,17 @@ class _Recycler:
 
     def __init__(self, keep: int = 3) -> None:
         self._sets: list[tuple[tuple, tuple]] = getattr(_SPARE, 'sets', [])
-        _SPARE.sets = []
+        self._scratch: dict[str, np.ndarray] = getattr(_SPARE, 'scratch', {})
+        _SPARE.sets, _SPARE.scratch = [], {}      # this run's alone (nested runs: their own)
         self._keep = keep
+
+    def scratch(self, name: str, shape: tuple) -> np.ndarray:
+        """A work array of ``shape`` (contents undefined), never part of the output."""
+        size = math.prod(shape)
+        buf = self._scratch.get(name)
+        if buf is None or buf.size < size:
+            buf = self._scratch[name] = np.empty(size)
+        return buf[:size].reshape(shape)
 
     @staticmethod
     def _released(arrays: tuple) -> bool:
@@ -532,9 +542,12 @@ class _Recycler:
             del self._sets[0]
 
     def __del__(self) -> None:
-        # The run is over: leave the newest sets, up to _SPARE_BYTES, to the thread's next run.
+        # The run is over: leave the work arrays and the newest sets, up to _SPARE_BYTES, to the
+        # thread's next run.
         try:
-            spare, size = [], 0
+            size = sum(a.nbytes for a in self._scratch.values())
+            _SPARE.scratch = self._scratch if size <= _SPARE_BYTES else {}
+            spare = []
             for item in reversed(self._sets):
                 size += sum(a.nbytes for a in item[1])
                 if size > _SPARE_BYTES:
@@ -596,11 +609,12 @@ def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan):
     total = n_steps + 1
     gemm_blocks = max(1, _GEMM_STEPS // L)
     evaluate = _road_evaluator(road)
-    # Not part of the output, reused from chunk to chunk: the block matrix and a chainage row.
-    nb_max = min(chunk_steps + 1, total) // L + 1
-    xbuf = np.empty((nb_max, nu * L + plan.nz))
-    front_buf = np.empty(nb_max * L)
     recycler = _Recycler()
+    # Not part of the output, reused from chunk to chunk (and run to run): the block matrix and
+    # a chainage row.
+    nb_max = min(chunk_steps + 1, total) // L + 1
+    xbuf = recycler.scratch('x', (nb_max, nu * L + plan.nz))
+    front_buf = recycler.scratch('front', (nb_max * L,))
     # Lift-off: the fast path is the linear model, valid while every tyre force is positive. From
     # the sample before one is not, the Stepper (exact contact events) takes over until every tyre
     # is on the road again; the fast path resumes from its state at that sample (``skip`` = 1: the

@@ -117,7 +117,16 @@ def phase_hour(duration: float, dx: float, repeat: int) -> dict:
     t_road = time.perf_counter() - t0
     rss_before = _rss_mib()
     best, median, cpu, n = _best(lambda: _consume(model, road, duration), repeat, warmup=1)
+    # Untimed: how close the tyres came to leaving the road (a lift-off hands over to the
+    # Stepper's exact contact events for a while, much slower per step).
+    from vload_ros.core.batch import simulate_chunks
+    fmin, airborne = math.inf, 0
+    for chunk in simulate_chunks(model, road, SPEED, duration, DT):
+        for wheel, static in zip(model.wheel_names, model.static_loads):
+            fmin = min(fmin, float(chunk[f'F_{wheel}'].min()) / static)
+            airborne += int(len(chunk['t']) - chunk[f'contact_{wheel}'].sum())
     return {'duration': duration, 'dx': dx, 'samples': n, 'road_samples': road.n,
+            'min_force_ratio': fmin, 'airborne_samples': airborne,
             'road_build_s': t_road, 'best_s': best, 'median_s': median, 'repeat': repeat,
             'rate': n / best / 1e6, 'rate_median': n / median / 1e6, 'rate_cpu': n / cpu / 1e6,
             'rss_before_mib': rss_before, 'peak_rss_mib': _rss_mib()}
@@ -369,7 +378,8 @@ def main() -> int:
           f'{hour["rate_median"]:.2f}; cpu {hour["rate_cpu"]:.2f}); '
           f'{hour["rate"] / cmp_["lsim_rate"]:.1f}x the 60 s lsim rate above')
     print(f'  peak RSS {hour["peak_rss_mib"]:.0f} MiB (before the runs '
-          f'{hour["rss_before_mib"]:.0f} MiB)')
+          f'{hour["rss_before_mib"]:.0f} MiB); smallest tyre force {hour["min_force_ratio"]:.2f} '
+          f'x static, {hour["airborne_samples"]} tyre samples off the road')
     print()
 
     mem = _child('memory', duration=duration, repeat=min(repeat, 3))

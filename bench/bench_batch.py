@@ -7,7 +7,7 @@ machine, then:
   streamed in chunks) over 1 hour (3.6 M steps), M steps/s and peak RSS;
 * ours and ``scipy.signal.lsim(..., interp=True)`` on the SAME road length (60 s, and 600 s
   unless --quick), same state-space system (A, B, C, D of the 14 dynamic outputs) and same input
-  samples [y, y'] per tyre, in the same process, timed alternately after warm-up runs: both
+  samples [y, y'] per tyre, in the same process, timed in rounds after warm-up runs: both
   rates and their ratio. lsim's time excludes computing its inputs; ours includes the road
   evaluation and every output column;
 * the largest relative difference ours vs lsim per output column (lsim holds the inputs linearly
@@ -42,7 +42,8 @@ SPEED = 20.0        # m/s
 DT = 1e-3           # s
 OMEGA = 350.0       # rad/s, harmonic validation input (the paper's 0.002 cos(350 t))
 AMPLITUDE = 0.002   # m
-WARMUP = 4          # untimed runs of ours before the 60 s timings (lsim: 1)
+WARMUP = 4          # untimed runs of ours before the same-length timings (lsim: 1)
+ROUNDS = 2          # rounds of timings in the same-length comparisons
 
 
 def _rss_mib() -> float:
@@ -168,19 +169,23 @@ def phase_compare(duration: float, repeat: int, step_duration: float, checks: bo
     for _ in range(WARMUP):
         _consume(model, road, duration)
     lsim(system, u, t, interp=True)
-    # Alternate the two so that both see the same (possibly shared) machine.
+    # Rounds of (one untimed + `repeat` timed runs of ours, then `repeat` of lsim), so that both
+    # are sampled over the same minutes of a possibly shared machine while each runs warm.
     wall = {'ours': [], 'lsim': []}
     cpu = {'ours': [], 'lsim': []}
     y_lsim = None
-    for _ in range(repeat):
+    for _ in range(ROUNDS):
         for name in ('ours', 'lsim'):
-            c0, t0 = time.process_time(), time.perf_counter()
-            if name == 'ours':
-                _consume(model, road, duration)
-            else:
-                _, y_lsim, _ = lsim(system, u, t, interp=True)
-            wall[name].append(time.perf_counter() - t0)
-            cpu[name].append(time.process_time() - c0)
+            for k in range(repeat + (name == 'ours')):
+                c0, t0 = time.process_time(), time.perf_counter()
+                if name == 'ours':
+                    _consume(model, road, duration)
+                else:
+                    _, y_lsim, _ = lsim(system, u, t, interp=True)
+                if name == 'ours' and k == 0:
+                    continue                     # the round's warm-up run
+                wall[name].append(time.perf_counter() - t0)
+                cpu[name].append(time.process_time() - c0)
     best_ours, best_lsim = min(wall['ours']), min(wall['lsim'])
     med_ours, med_lsim = float(np.median(wall['ours'])), float(np.median(wall['lsim']))
     cpu_ours, cpu_lsim = min(cpu['ours']), min(cpu['lsim'])
@@ -310,7 +315,7 @@ def _child(name: str, **kwargs) -> dict:
 
 def _print_compare(cmp_: dict) -> None:
     print(f'same run, both on {cmp_["duration"]:g} s of road ({cmp_["samples"]} steps), dx 5 cm, '
-          f'{cmp_["repeat"]} alternating repeats after warm-up ({WARMUP} ours, 1 lsim):')
+          f'{ROUNDS} rounds of {cmp_["repeat"]} runs each after warm-up ({WARMUP} ours, 1 lsim):')
     print(f'  ours, simulate_chunks (road + recurrence + columns): '
           f'{cmp_["ours_rate"]:.2f} M steps/s (best; median {cmp_["ours_rate_median"]:.2f}; '
           f'cpu {cmp_["ours_rate_cpu"]:.2f})')
@@ -341,7 +346,7 @@ def main() -> int:
           'rates from wall time (best of the repeats), cpu = process CPU time')
     print()
 
-    cmp_ = _child('compare', duration=60.0, repeat=repeat, step_duration=10.0)
+    cmp_ = _child('compare', duration=60.0, repeat=3, step_duration=10.0)
     _print_compare(cmp_)
     name, val = cmp_['worst_lsim']
     print(f'  max relative difference ours vs lsim (max |d| / max |lsim|, worst column): '
@@ -356,7 +361,7 @@ def main() -> int:
     print()
     long_ = None
     if not args.quick:
-        long_ = _child('compare', duration=600.0, repeat=3, step_duration=0.0, checks=False)
+        long_ = _child('compare', duration=600.0, repeat=2, step_duration=0.0, checks=False)
         _print_compare(long_)
         print()
 

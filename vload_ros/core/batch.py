@@ -329,19 +329,26 @@ def _node_slopes(z: np.ndarray, a: int, b: int) -> np.ndarray:
     return m
 
 
-def _profile_eval(road: RoadProfile, x: np.ndarray, y_out: np.ndarray) -> np.ndarray:
+def _new_array(name: str, shape: tuple, dtype=np.float64) -> np.ndarray:
+    return np.empty(shape, dtype=dtype)
+
+
+def _profile_eval(road: RoadProfile, x: np.ndarray, y_out: np.ndarray,
+                  scratch=_new_array) -> np.ndarray:
     """Elevation (into ``y_out``) and slope (returned) of ``road`` at chainages ``x`` (w, r).
 
     Bit for bit what ``road.elevation(x)`` and ``road.slope(x)`` return, for ``x`` non-decreasing
     along its last axis (each tyre of a vehicle at speed >= 0 is one row). On the grid the Hermite
     coefficients of every interval the call touches are computed once instead of once per sample,
     and the clips of the general path (no-ops there) are skipped; the columns where a tyre is off
-    the grid or at its last sample are left to the road's own methods.
+    the grid or at its last sample are left to the road's own methods. Temporaries come from
+    ``scratch(name, shape, dtype)`` (the slope returned may be one, valid until the next call).
     """
     x0, z = road.x0, road.z
     n = z.size
     inv_dx = 1.0 / road.dx
-    u = x - x0
+    shape = x.shape
+    u = np.subtract(x, x0, out=scratch('road_u', shape))
     u *= inv_dx
     # Non-decreasing along the last axis: the extremes are in the first and last column.
     lo = float(u[:, 0].min())
@@ -356,14 +363,14 @@ def _profile_eval(road: RoadProfile, x: np.ndarray, y_out: np.ndarray) -> np.nda
                 y_out[:, a:b] = road.elevation(x[:, a:b])
                 s[:, a:b] = road.slope(x[:, a:b])
         if c1 > c0:
-            s[:, c0:c1] = _profile_eval(road, x[:, c0:c1], y_out[:, c0:c1])
+            s[:, c0:c1] = _profile_eval(road, x[:, c0:c1], y_out[:, c0:c1], scratch)
         return s
     # 0 <= u < n - 1: i = floor(u) in [0, n - 2]. For an integer a <= u (< 2**53), u - a is
     # exact, so t = (u - a) - floor(u - a) == u - floor(u), the road's t, bit for bit.
     a = int(lo)
     b = int(hi)
     u -= a
-    fl = np.floor(u)
+    fl = np.floor(u, out=scratch('road_fl', shape))
     t = u
     t -= fl
     idx = fl.astype(np.intp)
@@ -375,19 +382,19 @@ def _profile_eval(road: RoadProfile, x: np.ndarray, y_out: np.ndarray) -> np.nda
     c2 = 3.0 * dz - 2.0 * m0 - m1
     c3 = m0 + m1 - 2.0 * dz
     # mode='wrap' skips the bounds error check (the indices are in range by construction).
-    g_z0 = np.take(z0, idx, mode='wrap')
-    g_m0 = np.take(m0, idx, mode='wrap')
-    g_c2 = np.take(c2, idx, mode='wrap')
-    g_c3 = np.take(c3, idx, mode='wrap')
+    g_z0 = np.take(z0, idx, mode='wrap', out=scratch('road_z0', shape))
+    g_m0 = np.take(m0, idx, mode='wrap', out=scratch('road_m0', shape))
+    g_c2 = np.take(c2, idx, mode='wrap', out=scratch('road_c2', shape))
+    g_c3 = np.take(c3, idx, mode='wrap', out=scratch('road_c3', shape))
     # Elevation z0 + t (m0 + t (c2 + t c3)), the same operations in the same order.
-    tmp = t * g_c3
+    tmp = np.multiply(t, g_c3, out=scratch('road_tmp', shape))
     tmp += g_c2
     tmp *= t
     tmp += g_m0
     tmp *= t
     np.add(g_z0, tmp, out=y_out)
     # Slope (m0 + t (2 c2 + 3 t c3)) / dx.
-    s = 3.0 * t
+    s = np.multiply(3.0, t, out=scratch('road_s', shape))
     s *= g_c3
     np.multiply(g_c2, 2.0, out=tmp)
     s += tmp
@@ -442,15 +449,18 @@ def _profile_fast_ok() -> bool:
     return ok
 
 
-def _road_evaluator(road):
-    """Return ``f(x, y_out) -> slope`` evaluating ``road`` (elevation into y_out) for a run."""
+def _road_evaluator(road, scratch=_new_array):
+    """Return ``f(x, y_out) -> slope`` evaluating ``road`` (elevation into y_out) for a run.
+
+    ``scratch(name, shape, dtype)`` provides the work arrays (see _Recycler.scratch).
+    """
     profiles = [road] if type(road) is RoadProfile else (
         [p for p in road.parts if type(p) is RoadProfile] if type(road) is SuperposedRoad else [])
     fast = {id(p) for p in profiles} if profiles and _profile_fast_ok() else set()
 
     def part_eval(part, x, y_out):
         if id(part) in fast:
-            return _profile_eval(part, x, y_out)
+            return _profile_eval(part, x, y_out, scratch)
         y_out[...] = part.elevation(x)
         return part.slope(x)
 
@@ -514,12 +524,12 @@ class _Recycler:
         _SPARE.sets, _SPARE.scratch = [], {}      # this run's alone (nested runs: their own)
         self._keep = keep
 
-    def scratch(self, name: str, shape: tuple) -> np.ndarray:
-        """A work array of ``shape`` (contents undefined), never part of the output."""
+    def scratch(self, name: str, shape: tuple, dtype=np.float64) -> np.ndarray:
+        """A C-contiguous work array (contents undefined), never part of the output."""
         size = math.prod(shape)
         buf = self._scratch.get(name)
-        if buf is None or buf.size < size:
-            buf = self._scratch[name] = np.empty(size)
+        if buf is None or buf.size < size or buf.dtype != dtype:
+            buf = self._scratch[name] = np.empty(size, dtype=dtype)
         return buf[:size].reshape(shape)
 
     @staticmethod
@@ -608,8 +618,8 @@ def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan):
     state = np.zeros(ns)
     total = n_steps + 1
     gemm_blocks = max(1, _GEMM_STEPS // L)
-    evaluate = _road_evaluator(road)
     recycler = _Recycler()
+    evaluate = _road_evaluator(road, recycler.scratch)
     # Not part of the output, reused from chunk to chunk (and run to run): the block matrix and
     # a chainage row.
     nb_max = min(chunk_steps + 1, total) // L + 1

@@ -21,7 +21,8 @@ machine, then:
 Every phase runs in its own child process, so its peak RSS (resource.getrusage ru_maxrss) is its
 own. Times are the best of several repeats (the machine may be shared). This is not a unit test.
 
-Run: ``python3 bench/bench_batch.py`` (``--quick`` for 10 min instead of 1 h and fewer repeats).
+Run: ``python3 bench/bench_batch.py`` (``--quick``: 10 min instead of 1 h, fewer repeats;
+``--stages``: also the CPU time per step of each stage of the engine).
 """
 from __future__ import annotations
 
@@ -299,8 +300,82 @@ def phase_roadgen(repeat: int) -> dict:
             'traced_peak_mib': traced_peak / 2 ** 20}
 
 
-PHASES = {'hour': phase_hour, 'memory': phase_memory, 'compare': phase_compare,
-          'harmonic': phase_harmonic, 'roadgen': phase_roadgen}
+def phase_stages(repeat: int) -> dict:
+    """CPU time per step of each stage of ``_chunks_fast`` on 65536-step chunks (min over chunks).
+
+    Replays the engine's stages with its private functions, so it follows their signatures.
+    """
+    import numpy as np
+    from vload_ros.core import batch as B
+    from vload_ros.core.discretize import discretize
+    from vload_ros.core.models import build_model
+    from vload_ros.core.simulate import OutputMap
+    model = build_model('hcm4')
+    road = _iso_road(SPEED * 1400.0, 0.05)
+    d = discretize(model, DT)
+    plan = B._block_plan(d)
+    L, ns, nu = plan.L, plan.ns, plan.nu
+    n, w = model.n_dof, model.n_wheels
+    om = OutputMap(model)
+    algebraic = np.vstack([om.accel, om.force])
+    static = np.asarray(model.static_loads)[:, None]
+    offsets = [float(a) for a in model.wheel_offsets]
+    size = 65536
+    nb = size // L + 1
+    rows = nb * L
+    t, wx, su = np.empty(rows), np.empty((w, rows)), np.empty((ns + nu, rows))
+    alg, ftot = np.empty((n + w, rows)), np.empty((w, size))
+    cbool, x, front = np.empty((w, size), bool), np.empty((nb, nu * L + plan.nz)), np.empty(rows)
+    rec = B._Recycler()
+    evaluate = B._road_evaluator(road, rec.scratch)
+    gemm_blocks = max(1, B._GEMM_STEPS // L)
+    times: dict[str, list[float]] = {}
+    clock = time.process_time
+
+    def tick(name, c0):
+        c1 = clock()
+        times.setdefault(name, []).append(c1 - c0)
+        return c1
+
+    state = np.zeros(ns)
+    for k in range(repeat):
+        first = size * (1 + k % 20)
+        c0 = clock()
+        np.multiply(np.arange(first, first + rows), DT, out=t)
+        np.multiply(t, SPEED, out=front)
+        for j, off in enumerate(offsets):
+            np.add(front, off, out=wx[j])
+        c0 = tick('time and chainages', c0)
+        for r0 in range(0, rows, B._ROAD_ROWS):
+            r1 = min(r0 + B._ROAD_ROWS, rows)
+            slope = evaluate(wx[:, r0:r1], su[ns:ns + w, r0:r1])
+            np.multiply(slope, SPEED, out=su[ns + w:, r0:r1])
+        c0 = tick('road evaluation', c0)
+        np.copyto(x[:, :nu * L].reshape(nb, nu, L),
+                  su[ns:].reshape(nu, nb, L).transpose(1, 0, 2))
+        c0 = tick('block matrix', c0)
+        B._block_states(plan, x, state)
+        c0 = tick('block recursion', c0)
+        states = su[:ns].reshape(ns, nb, L)
+        for b0 in range(0, nb, gemm_blocks):
+            b1 = min(b0 + gemm_blocks, nb)
+            np.matmul(x[b0:b1], plan.H, out=states[:, b0:b1])
+        c0 = tick('state product', c0)
+        for r0 in range(0, rows, B._ALG_ROWS):
+            r1 = min(r0 + B._ALG_ROWS, rows)
+            np.matmul(algebraic, su[:, r0:r1], out=alg[:, r0:r1])
+        c0 = tick("x'' and Fdyn", c0)
+        np.add(alg[n:, :size], static, out=ftot)
+        np.greater(ftot, 0.0, out=cbool)
+        np.maximum(ftot, 0.0, out=ftot)
+        tick('F and contact', c0)
+    return {'size': size, 'repeat': repeat,
+            'ns_per_step': {k: min(v) / size * 1e9 for k, v in times.items()},
+            'median_ns_per_step': {k: float(np.median(v)) / size * 1e9 for k, v in times.items()}}
+
+
+PHASES = {'stages': phase_stages, 'hour': phase_hour, 'memory': phase_memory,
+          'compare': phase_compare, 'harmonic': phase_harmonic, 'roadgen': phase_roadgen}
 
 
 def _child(name: str, **kwargs) -> dict:
@@ -329,6 +404,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--quick', action='store_true', help='10 min instead of 1 h, fewer repeats')
     ap.add_argument('--repeat', type=int, default=None, help='repeats per timing (best taken)')
+    ap.add_argument('--stages', action='store_true',
+                    help='also time each stage of the engine per step (CPU time)')
     ap.add_argument('--phase', help=argparse.SUPPRESS)
     ap.add_argument('--kwargs', default='{}', help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -407,6 +484,15 @@ def main() -> int:
           f'median {hour1["rate_median"]:.2f}; cpu {hour1["rate_cpu"]:.2f}), peak RSS '
           f'{hour1["peak_rss_mib"]:.0f} MiB')
     print()
+    if args.stages:
+        st = _child('stages', repeat=80)
+        print(f'stages of a {st["size"]}-step chunk, CPU ns/step (min over {st["repeat"]} chunks; '
+              'median):')
+        for name, val in st['ns_per_step'].items():
+            print(f'  {name:20s} {val:6.1f}  ({st["median_ns_per_step"][name]:.1f})')
+        total_ns = sum(st['ns_per_step'].values())
+        print(f'  {"sum":20s} {total_ns:6.1f}  -> {1e3 / total_ns:.1f} M steps/s per core')
+        print()
     for c in (cmp_, long_):
         if c is not None:
             print(f'goal >= 50x lsim, same run, {c["duration"]:g} s: '

@@ -66,9 +66,14 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
+_children = []
+
+
 def start(exe, args, env, log):
-    return subprocess.Popen([exe, '--ros-args', *args], env=env, stdout=log, stderr=log,
+    proc = subprocess.Popen([exe, '--ros-args', *args], env=env, stdout=log, stderr=log,
                             stdin=subprocess.DEVNULL, start_new_session=True)
+    _children.append(proc)   # stopped in main's finally, whatever happens (no orphans)
+    return proc
 
 
 def stop(proc):
@@ -78,6 +83,7 @@ def stop(proc):
             proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
 
 
 def main():
@@ -209,7 +215,8 @@ def main():
                   f'vehicle_node CPU {100.0 * (c1 - c0) / (w1 - w0):.0f} % of one core')
         stop(veh)
     finally:
-        stop(road)
+        for proc in _children:
+            stop(proc)
         node.destroy_node()
         rclpy.try_shutdown()
         log.close()

@@ -512,3 +512,20 @@ def test_batch_with_a_wheel_off_the_road_at_the_start():
     assert ref['contact_wheel'][0] == 0
     for chunk_steps in (5, 1 << 16):
         _assert_same_columns(_joined(model, road, 30.0, 0.5, chunk_steps), ref.data, model)
+
+
+def test_linear_model_option_keeps_tyres_bonded():
+    """unilateral=False is the paper's linear model (the IRI needs it): no lift-off physics."""
+    from vload_ros.core.batch import simulate
+    from vload_ros.core.models import build_model
+    model = build_model('qcm')
+    road = BumpRoad(0.05, 0.6, 10.0)
+    linear = simulate(model, road, 20.0, 1.5, 1e-3, start_x=5.0, unilateral=False)
+    stepped = simulate(model, road, 20.0, 1.5, 1e-3, start_x=5.0, unilateral=False, method='step')
+    physical = simulate(model, road, 20.0, 1.5, 1e-3, start_x=5.0)
+    assert (linear['contact_wheel'] == 0).any()              # it would lift ...
+    np.testing.assert_allclose(linear['x_u'], stepped['x_u'], rtol=0, atol=1e-12)
+    # ... but stays bonded: Fdyn keeps the linear spring + damper force, below -static.
+    assert linear['Fdyn_wheel'].min() < -model.static_loads[0]
+    assert physical['Fdyn_wheel'].min() >= -model.static_loads[0] - 1e-9
+    assert np.max(np.abs(linear['x_u'] - physical['x_u'])) > 1e-3

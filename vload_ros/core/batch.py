@@ -482,12 +482,14 @@ def _road_evaluator(road, scratch=_new_array):
 
 def simulate_chunks(model: VehicleModel, road, speed: float, duration: float, dt: float,
                     start_x: float = 0.0, chunk_steps: int = 1 << 16,
-                    method: str = 'fast') -> Iterator[dict[str, np.ndarray]]:
+                    method: str = 'fast', unilateral: bool = True
+                    ) -> Iterator[dict[str, np.ndarray]]:
     """Yield the output columns in consecutive chunks of at most ``chunk_steps`` samples.
 
     The working memory is O(chunk_steps), so arbitrarily long runs can be streamed to a file.
     ``method`` is ``fast`` (block recursion in compiled code, see the module docstring) or
-    ``step`` (the node's Stepper, the reference path).
+    ``step`` (the node's Stepper, the reference path). ``unilateral=False`` keeps every tyre
+    bonded to the road (the linear model; a force <= 0 is only flagged), as the IRI requires.
     """
     speed = check_speed(speed)
     d = discretize(model, dt)
@@ -498,12 +500,13 @@ def simulate_chunks(model: VehicleModel, road, speed: float, duration: float, dt
         raise ValueError(f'chunk_steps must be >= 1, got {chunk_steps!r}')
     n_steps = int(np.floor(duration / d.dt + 1e-9))
     if method == 'step':
-        yield from _chunks_stepper(model, road, speed, d.dt, start_x, n_steps, chunk_steps)
+        yield from _chunks_stepper(model, road, speed, d.dt, start_x, n_steps, chunk_steps,
+                                   unilateral)
         return
     if method != 'fast':
         raise ValueError(f"method must be 'fast' or 'step', got {method!r}")
     yield from _chunks_fast(model, road, speed, d, float(start_x), n_steps, chunk_steps,
-                            _block_plan(d))
+                            _block_plan(d), unilateral)
 
 
 class _Recycler:
@@ -607,7 +610,7 @@ def _chunk_inputs(evaluate, speed: float, dt: float, start_x: float, offsets,
                   su[ns:].reshape(nu, nb, L).transpose(1, 0, 2))
 
 
-def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan):
+def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan, unilateral=True):
     n, w = model.n_dof, model.n_wheels
     L, ns, nu = plan.L, plan.ns, plan.nu
     outmap = OutputMap(model)
@@ -657,7 +660,7 @@ def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan):
         np.greater(ftot, 0.0, out=cbool)
         # First sample (after the skipped one) where a tyre force is not positive, else size.
         lift = size
-        if ns and not cbool[:, skip:].all():
+        if unilateral and ns and not cbool[:, skip:].all():
             lift = skip + int(np.argmin(cbool[:, skip:].all(axis=0)))
         if lift == size:
             state = su[:ns, size].copy()
@@ -702,8 +705,8 @@ def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan):
         skip, grow = 1, min(_RESUME_STEPS, chunk_steps)
 
 
-def _chunks_stepper(model, road, speed, dt, start_x, n_steps, chunk_steps):
-    stepper = Stepper(model, road, speed, dt, start_x)
+def _chunks_stepper(model, road, speed, dt, start_x, n_steps, chunk_steps, unilateral=True):
+    stepper = Stepper(model, road, speed, dt, start_x, unilateral=unilateral)
     yield from _stepper_rows(stepper, 0, n_steps + 1, chunk_steps, until_contact=False)
 
 
@@ -760,8 +763,9 @@ def _stepper_rows(stepper: Stepper, first: int, total: int, chunk_steps: int,
 
 
 def simulate(model: VehicleModel, road, speed: float, duration: float, dt: float = 1e-3,
-             start_x: float = 0.0, method: str = 'fast') -> SimulationResult:
-    """Run a whole simulation in memory and return every output column.
+             start_x: float = 0.0, method: str = 'fast',
+             unilateral: bool = True) -> SimulationResult:
+    """Run a whole simulation in memory and return every output column (see simulate_chunks).
 
     The result arrays are allocated once and filled chunk by chunk (peak memory: the result plus
     one chunk).
@@ -769,7 +773,8 @@ def simulate(model: VehicleModel, road, speed: float, duration: float, dt: float
     d = discretize(model, dt)
     data: dict[str, np.ndarray] = {}
     pos = 0
-    for chunk in simulate_chunks(model, road, speed, duration, dt, start_x, method=method):
+    for chunk in simulate_chunks(model, road, speed, duration, dt, start_x, method=method,
+                                 unilateral=unilateral):
         size = len(chunk['t'])
         if not data:
             total = int(np.floor(duration / d.dt + 1e-9)) + 1

@@ -128,7 +128,9 @@ def iri(road: _road.Road, x_start: float | None = None, x_end: float | None = No
     total = 0.0
     count = 0
     first = True
-    for cols in simulate_chunks(golden_car_model(), rel, speed, duration, dt, start_x=prof.x0):
+    # The IRI's quarter car is linear by definition: its tyre never leaves the road.
+    for cols in simulate_chunks(golden_car_model(), rel, speed, duration, dt, start_x=prof.x0,
+                                unilateral=False):
         rv = np.abs(cols['x_s_dot'] - cols['x_u_dot'])
         if first:
             # The first sample is the initial (rest) state; ASTM averages the n - 1 steps after it.

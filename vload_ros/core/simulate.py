@@ -92,8 +92,11 @@ class Stepper:
     """
 
     def __init__(self, model: VehicleModel, road, speed: float, dt: float,
-                 start_x: float = 0.0) -> None:
+                 start_x: float = 0.0, unilateral: bool = True) -> None:
         self.model = model
+        # False: the paper's linear model, tyres bonded to the road (no lift-off physics; a tyre
+        # force <= 0 is only flagged). The IRI's Golden Car is defined that way.
+        self.unilateral = bool(unilateral)
         self.discrete: DiscreteModel = discretize(model, dt)
         self.dt = self.discrete.dt
         self.road = road
@@ -152,7 +155,12 @@ class Stepper:
         self.events.clear()
         self._eval_road(self._u, self._front_x(0))
         # A tyre the road input already unloads at rest (a steep flank under it) starts in the air.
-        self._mode = self.contact_model.mode_of_state(self._state, self._u) if self._n2 else 0
+        self._mode = self._mode_of_state()
+
+    def _mode_of_state(self) -> int:
+        if not (self._n2 and self.unilateral):
+            return 0
+        return self.contact_model.mode_of_state(self._state, self._u)
 
     def set_state(self, state, step: int | None = None, mode: int | None = None) -> None:
         """Put the model in ``state`` = [x, x'] at step ``step`` (default: the current step).
@@ -169,7 +177,7 @@ class Stepper:
         self._state[:] = state
         self._eval_road(self._u, self._front_x(self.step_count))
         if mode is None:
-            mode = self.contact_model.mode_of_state(self._state, self._u) if self._n2 else 0
+            mode = self._mode_of_state()
         if not 0 <= int(mode) < self.contact_model.n_modes:
             raise ValueError(f'contact mode must be in [0, {self.contact_model.n_modes}), '
                              f'got {mode!r}')
@@ -227,7 +235,7 @@ class Stepper:
         # on the road at once: the mode follows the state, as a counted event at this instant.
         if not self._n2:
             return
-        mode = self.contact_model.mode_of_state(self._state, self._u)
+        mode = self._mode_of_state()
         changed = mode ^ self._mode
         for j in range(self.model.n_wheels):
             if (changed >> j) & 1:
@@ -264,7 +272,7 @@ class Stepper:
                 # prediction may differ from outputs' Fdyn by rounding: at a force within ~1e-12
                 # N of 0 a sample may read F = 0 on the road, as before lift-off was modelled.)
                 for fdyn, neg_static in zip(self._fdyn_next.tolist(), self._neg_static):
-                    if not fdyn > neg_static:
+                    if not fdyn > neg_static and self.unilateral:
                         break
                 else:
                     self._state[:] = self._next_state

@@ -14,8 +14,12 @@ arguments, 1 for a failed run.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
+import os
 import sys
+import tempfile
+from pathlib import Path
 
 import numpy as np
 
@@ -136,12 +140,44 @@ def _plot(path: str, profile: _road.RoadProfile, iso: list, title: str) -> None:
     plt.close(fig)
 
 
+def _check_output(what: str, path: str) -> None:
+    # Before the (possibly long) run, so that a bad path fails early and a failing second output
+    # never follows a written first one.
+    target = Path(path)
+    if target.is_dir():
+        raise ValueError(f"cannot write {what} '{path}': it is a directory")
+    if not target.parent.is_dir():
+        raise ValueError(f"cannot write {what} '{path}': directory {target.parent} does not "
+                         'exist')
+
+
+def _write_csv_atomic(profile: _road.RoadProfile, path: str) -> None:
+    """Write the CSV under a temporary name, renamed when complete: never a partial file."""
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix='.' + target.name + '.', suffix='.part', dir=target.parent)
+    os.close(fd)
+    try:
+        _road.write_csv(profile, tmp)
+        # mkstemp makes the file private (0600); give it the permissions open() would.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
 def _run(args) -> int:
     if args.plot:
         try:
             import matplotlib  # noqa: F401
         except ImportError:
             raise ValueError('--plot needs matplotlib (pip install matplotlib)') from None
+    for what, path in (('csv', args.csv), ('plot', args.plot)):
+        if path:
+            _check_output(what, path)
     road = parse_road_spec(args.spec, speed=args.speed, default_length=args.length,
                            default_dx=args.dx)
     profile = _road.to_profile(road, x0=args.x0, length=args.length, dx=args.dx)
@@ -163,7 +199,7 @@ def _run(args) -> int:
         print(f'IRI (Golden Car, 80 km/h): {iri(profile):.4g} m/km')
     if args.csv:
         try:
-            _road.write_csv(profile, args.csv)
+            _write_csv_atomic(profile, args.csv)
         except OSError as exc:
             raise ValueError(f"cannot write csv '{args.csv}': {exc.strerror or exc}") from None
         print(f'csv: {args.csv}')

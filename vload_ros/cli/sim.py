@@ -27,6 +27,12 @@ from ..core.batch import output_columns, simulate_chunks
 from ..core.vehicles import MODEL_KINDS, vehicle_params
 
 EXIT_USAGE = 2
+#: Most samples of one run (1e7 s at the default dt): a tiny --dt with a long --duration would
+#: otherwise run for years.
+MAX_SAMPLES = 10_000_000_000
+#: Most samples kept in memory for NPZ output or a plot (about 4 GB for hcm4's 23 columns); CSV
+#: output is streamed and only bounded by MAX_SAMPLES.
+MAX_KEPT_SAMPLES = 20_000_000
 
 
 class _OneLineParser(argparse.ArgumentParser):
@@ -101,15 +107,35 @@ def main(argv: list[str] | None = None) -> int:
         print(f'vload-sim: error: {exc}', file=sys.stderr)
         return EXIT_USAGE
     except (ValueError, OSError) as exc:
-        print(f'vload-sim: error: {exc}', file=sys.stderr)
+        print(f'vload-sim: error: {_one_line(exc)}', file=sys.stderr)
+        return 1
+    except MemoryError:
+        print('vload-sim: error: out of memory (shorten --duration, raise --dt, or write CSV)',
+              file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print('vload-sim: interrupted, no output written', file=sys.stderr)
         return 130
 
 
+def _one_line(exc: BaseException) -> str:
+    lines = str(exc).strip().splitlines()
+    return lines[0] if lines else type(exc).__name__
+
+
 def _run(args: argparse.Namespace) -> int:
     from ..core.roadspec import parse_road_spec
+
+    # Sample count first: it is known from the arguments and decides whether the run is feasible.
+    ratio = args.duration / args.dt   # may overflow to inf for a subnormal --dt
+    if not ratio < MAX_SAMPLES:
+        raise _CliError(f'--duration {args.duration:g} s / --dt {args.dt:g} s makes {ratio:.3g} '
+                        f'samples, more than {MAX_SAMPLES}')
+    n_total = int(np.floor(ratio + 1e-9)) + 1
+    in_memory = args.plot or (args.out and Path(args.out).suffix.lower() == '.npz')
+    if in_memory and n_total > MAX_KEPT_SAMPLES:
+        raise _CliError(f'{n_total} samples are too many to keep in memory for --plot or an NPZ '
+                        f'--out (at most {MAX_KEPT_SAMPLES}): write a CSV --out (streamed)')
 
     if args.out and Path(args.out).suffix.lower() not in ('.csv', '.npz'):
         raise _CliError(f'--out must end in .csv or .npz, got {args.out!r}')
@@ -124,7 +150,6 @@ def _run(args: argparse.Namespace) -> int:
     model = build_model(args.model, params)
     road = parse_road_spec(args.road, speed=args.speed)
     chunks = simulate_chunks(model, road, args.speed, args.duration, args.dt, args.start_x)
-    n_total = int(np.floor(args.duration / args.dt + 1e-9)) + 1
     stats = _Summary(model)
     keep = []
     progress = _Progress(n_total, enabled=not args.quiet)

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 
 import numpy as np
 from scipy.special import sici
@@ -35,10 +36,23 @@ def _sinc2(u: np.ndarray) -> np.ndarray:
 
 
 def _check_length(name: str, value: float) -> float:
-    value = float(value)
-    if not (math.isfinite(value) and 0.0 < value <= 10.0):
-        raise ValueError(f'{name} must be in (0, 10] m, got {value!r}')
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ValueError(f'{name} must be a number in (0, 10] m, got {value!r}')
+    try:
+        value = float(value)
+    except OverflowError:  # an int beyond the float range
+        value = math.inf
+    if not (math.isfinite(value) and 1e-6 <= value <= 10.0):
+        # The floor keeps p0 = 2 F / L (and 4 F / (Lx Ly)) finite for any tyre force.
+        raise ValueError(f'{name} must be in [1e-06, 10] m, got {value!r}')
     return value
+
+
+def _check_truncate(value) -> bool:
+    # A string such as 'false' would be truthy: only real booleans are accepted.
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f'footprint truncate must be a bool, got {value!r}')
+    return bool(value)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -50,6 +64,7 @@ class Footprint1D:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'length', _check_length('footprint length (m)', self.length))
+        object.__setattr__(self, 'truncate', _check_truncate(self.truncate))
 
     def p0(self, force: float) -> float:
         """Peak line load (N/m) so that the footprint carries ``force`` (N)."""
@@ -82,6 +97,7 @@ class Footprint2D:
     def __post_init__(self) -> None:
         object.__setattr__(self, 'length', _check_length('footprint length (m)', self.length))
         object.__setattr__(self, 'width', _check_length('footprint width (m)', self.width))
+        object.__setattr__(self, 'truncate', _check_truncate(self.truncate))
 
     def p0(self, force: float) -> float:
         """Peak pressure (Pa) so that the footprint carries ``force`` (N)."""

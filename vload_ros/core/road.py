@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import os
+import stat
 from dataclasses import dataclass, field
 from typing import Iterable, Mapping, Protocol, Sequence, Union, runtime_checkable
 
@@ -48,6 +49,15 @@ ISO8608_N0 = 0.1
 #: Default spatial-frequency band of the generated roads, cycles/m (wavelengths 91 m to 0.35 m).
 ISO8608_N_MIN = 0.011
 ISO8608_N_MAX = 2.83
+
+#: Bounds that keep every accepted road numerically meaningful: elevations, slopes and the
+#: vehicle's road input (k y + c v dz/dx) stay finite, with no overflow to inf or NaN.  They are
+#: far outside any real road; a value beyond them is rejected with a ValueError naming the field.
+MAX_ELEVATION = 1.0e5       # m: largest |z| of a profile, |amplitude| and |height| of a road
+MIN_LENGTH = 1.0e-6         # m: smallest dx, wavelength, bump and ramp length
+MAX_CHAINAGE = 1.0e12       # m: largest |x| of a profile's samples
+MAX_SAMPLES = 100_000_000   # samples of one profile built here (800 MB of float64)
+MAX_CSV_BYTES = 1 << 30     # bytes of one measured-profile file
 
 # Arrays up to this size are evaluated element by element in Python (cheaper than numpy calls).
 _SMALL = 8
@@ -82,9 +92,11 @@ def _is_scalar(x) -> bool:
 
 
 def _finite(name: str, value, unit: str) -> float:
+    if isinstance(value, (bool, np.bool_)):
+        raise ValueError(f'{name} must be a number ({unit}), got {value!r}')
     try:
         v = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an int such as 10**400
         raise ValueError(f'{name} must be a number ({unit}), got {value!r}') from None
     if not math.isfinite(v):
         raise ValueError(f'{name} must be finite ({unit}), got {value!r}')
@@ -96,6 +108,30 @@ def _positive(name: str, value, unit: str) -> float:
     if v <= 0.0:
         raise ValueError(f'{name} must be > 0 ({unit}), got {value!r}')
     return v
+
+
+def _length(name: str, value) -> float:
+    """Check a length (m) >= MIN_LENGTH: a shorter one overflows slopes (height / length)."""
+    v = _positive(name, value, 'm')
+    if v < MIN_LENGTH:
+        raise ValueError(f'{name} must be >= {MIN_LENGTH:g} m, got {value!r}')
+    return v
+
+
+def _height(name: str, value) -> float:
+    """Check an elevation (m): finite, |value| <= MAX_ELEVATION."""
+    v = _finite(name, value, 'm')
+    if abs(v) > MAX_ELEVATION:
+        raise ValueError(f'{name} must be within +-{MAX_ELEVATION:g} m, got {value!r}')
+    return v
+
+
+def _sample_count(name: str, n) -> int:
+    """Refuse a profile too large to build, before allocating it; ``n`` may be a float (inf)."""
+    if not n <= MAX_SAMPLES:
+        raise ValueError(f'{name} makes {n:.4g} samples, more than {MAX_SAMPLES}: use a larger '
+                         'dx (m) or a shorter length (m)')
+    return int(n)
 
 
 # -------------------------------------------------------------------------------------------------
@@ -134,15 +170,25 @@ class RoadProfile:
 
     def __init__(self, x0: float, dx: float, z: ArrayLike, *, source=None, _owned=False):
         x0 = _finite('RoadProfile x0', x0, 'm')
-        dx = _positive('RoadProfile dx', dx, 'm')
+        dx = _length('RoadProfile dx', dx)
         za = z if _owned else np.array(z, dtype=np.float64)
         if za.ndim != 1:
             raise ValueError(f'RoadProfile z must be 1-D (m), got shape {za.shape}')
         if za.size < 2:
             raise ValueError(f'RoadProfile z needs at least 2 samples (m), got {za.size}')
-        if not np.all(np.isfinite(za)):
-            bad = int(np.flatnonzero(~np.isfinite(za))[0])
-            raise ValueError(f'RoadProfile z must be finite (m): sample {bad} is {za[bad]}')
+        # One pass for both checks (NaN fails the comparison): huge finite elevations would
+        # overflow the node slopes (z[i+1] - z[i-1]) and the interpolation into inf and NaN.
+        if not np.all(np.abs(za) <= MAX_ELEVATION):
+            if not np.all(np.isfinite(za)):
+                bad = int(np.flatnonzero(~np.isfinite(za))[0])
+                raise ValueError(f'RoadProfile z must be finite (m): sample {bad} is {za[bad]}')
+            bad = int(np.flatnonzero(np.abs(za) > MAX_ELEVATION)[0])
+            raise ValueError(f'RoadProfile z must be within +-{MAX_ELEVATION:g} m: sample {bad} '
+                             f'is {za[bad]:g} m')
+        x_end = x0 + (za.size - 1) * dx
+        if not (abs(x0) <= MAX_CHAINAGE and abs(x_end) <= MAX_CHAINAGE):
+            raise ValueError(f'RoadProfile chainage must be within +-{MAX_CHAINAGE:g} m, got '
+                             f'{x0:g} .. {x_end:g} m')
         za.flags.writeable = False
         # Node slopes in grid units (dz per sample), i.e. dx * dz/dx, so the Hermite basis needs
         # no scaling per evaluation.
@@ -154,7 +200,7 @@ class RoadProfile:
         self._z = za
         self._m = m
         self._n = za.size
-        self._x_end = x0 + (za.size - 1) * dx
+        self._x_end = x_end
         self._z_first = float(za[0])
         self._z_last = float(za[-1])
         self._zi = za.item
@@ -385,9 +431,8 @@ class HarmonicRoad(_Analytic):
 
     def __post_init__(self):
         """Validate and cache the wavenumber 2 pi / wavelength (rad/m)."""
-        object.__setattr__(self, 'amplitude', _finite('harmonic amplitude', self.amplitude, 'm'))
-        object.__setattr__(self, 'wavelength',
-                           _positive('harmonic wavelength', self.wavelength, 'm'))
+        object.__setattr__(self, 'amplitude', _height('harmonic amplitude', self.amplitude))
+        object.__setattr__(self, 'wavelength', _length('harmonic wavelength', self.wavelength))
         object.__setattr__(self, 'phase', _finite('harmonic phase', self.phase, 'rad'))
         object.__setattr__(self, '_k', 2.0 * math.pi / self.wavelength)
 
@@ -427,8 +472,8 @@ class BumpRoad(_Analytic):
 
     def __post_init__(self):
         """Validate the fields."""
-        object.__setattr__(self, 'height', _finite('bump height', self.height, 'm'))
-        object.__setattr__(self, 'length', _positive('bump length', self.length, 'm'))
+        object.__setattr__(self, 'height', _height('bump height', self.height))
+        object.__setattr__(self, 'length', _length('bump length', self.length))
         object.__setattr__(self, 'at', _finite('bump at', self.at, 'm'))
 
     def elevation(self, x: ArrayLike) -> np.ndarray:
@@ -469,7 +514,7 @@ class StepRoad(_Analytic):
 
     def __post_init__(self):
         """Validate the fields."""
-        object.__setattr__(self, 'height', _finite('step height', self.height, 'm'))
+        object.__setattr__(self, 'height', _height('step height', self.height))
         object.__setattr__(self, 'at', _finite('step at', self.at, 'm'))
 
     def elevation(self, x: ArrayLike) -> np.ndarray:
@@ -500,8 +545,8 @@ class RampRoad(_Analytic):
 
     def __post_init__(self):
         """Validate the fields."""
-        object.__setattr__(self, 'height', _finite('ramp height', self.height, 'm'))
-        object.__setattr__(self, 'length', _positive('ramp length', self.length, 'm'))
+        object.__setattr__(self, 'height', _height('ramp height', self.height))
+        object.__setattr__(self, 'length', _length('ramp length', self.length))
         object.__setattr__(self, 'at', _finite('ramp at', self.at, 'm'))
 
     def elevation(self, x: ArrayLike) -> np.ndarray:
@@ -605,9 +650,14 @@ def superpose(*roads: Road) -> Road:
 def sample(road: Road, x0: float, dx: float, n: int) -> RoadProfile:
     """Sample ``road`` at x0 + dx * arange(n) (m) into a RoadProfile (n >= 2, dx > 0 m)."""
     x0 = _finite('sample x0', x0, 'm')
-    dx = _positive('sample dx', dx, 'm')
+    dx = _length('sample dx', dx)
     if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 2:
         raise ValueError(f'sample n must be an integer >= 2 (samples), got {n!r}')
+    _sample_count('sample n', n)
+    end = x0 + (n - 1) * dx
+    if not (abs(x0) <= MAX_CHAINAGE and abs(end) <= MAX_CHAINAGE):
+        raise ValueError(f'sample x0 .. x0 + (n - 1) dx = {x0:g} .. {end:g} m must be within '
+                         f'+-{MAX_CHAINAGE:g} m (chainage)')
     if isinstance(road, RoadProfile) and road.x0 == x0 and road.dx == dx and road.n == n:
         return road
     x = x0 + dx * np.arange(int(n), dtype=np.float64)
@@ -638,7 +688,9 @@ def to_profile(road: Road, x0: float = 0.0, length: float = 1000.0,
         return sample(road, start, g.dx, n)
     x0 = _finite('profile x0', x0, 'm')
     length = _positive('profile length', length, 'm')
-    dx = _positive('profile dx', dx, 'm')
+    dx = _length('profile dx', dx)
+    # Counted as a float first: length / dx may overflow to inf.
+    _sample_count(f'profile length {length:g} m / dx {dx:g} m', length / dx + 1.0)
     n = int(math.floor(length / dx + 1e-9)) + 1
     if n < 2:
         raise ValueError(f'profile length ({length:g} m) is shorter than dx ({dx:g} m)')
@@ -746,11 +798,16 @@ class ISO8608Params:
             raise ValueError(f'iso8608 class must be one of A-H, got {self.road_class!r}')
         object.__setattr__(self, 'road_class', cls)
         object.__setattr__(self, 'length', _positive('iso8608 length', self.length, 'm'))
-        object.__setattr__(self, 'dx', _positive('iso8608 dx', self.dx, 'm'))
+        object.__setattr__(self, 'dx', _length('iso8608 dx', self.dx))
         object.__setattr__(self, 'waviness', _positive('iso8608 waviness', self.waviness, '-'))
+        if self.waviness > 10.0:
+            # (n / n0)^-w overflows for large w: ISO 8608 uses 2, measured roads 1.5 to 3.5.
+            raise ValueError(f'iso8608 waviness must be <= 10 (-), got {self.waviness:g}')
         object.__setattr__(self, 'n_min', _positive('iso8608 n_min', self.n_min, 'cycles/m'))
         object.__setattr__(self, 'n_max', _positive('iso8608 n_max', self.n_max, 'cycles/m'))
         object.__setattr__(self, 'x0', _finite('iso8608 x0', self.x0, 'm'))
+        if abs(self.x0) > MAX_CHAINAGE:
+            raise ValueError(f'iso8608 x0 must be within +-{MAX_CHAINAGE:g} m, got {self.x0:g}')
         if self.gd0 is not None:
             object.__setattr__(self, 'gd0', _positive('iso8608 gd0', self.gd0, 'm^3'))
         if self.n_min >= self.n_max:
@@ -769,10 +826,20 @@ class ISO8608Params:
                 raise ValueError(f'iso8608 seed must be an integer >= 0 or a numpy Generator, '
                                  f'got {seed!r}')
             object.__setattr__(self, 'seed', int(seed))
+        # Checked here, before generate_iso8608 allocates the spectrum and the profile, and as a
+        # float: length / dx may overflow to inf.
+        _sample_count(f'iso8608 length {self.length:g} m / dx {self.dx:g} m',
+                      self.length / self.dx + 1.0)
         n_int = math.ceil(self.length / self.dx - 1e-9)
         if n_int < 2:
             raise ValueError(f'iso8608 length ({self.length:g} m) must be at least 2 dx '
                              f'({2 * self.dx:g} m)')
+        with np.errstate(all='ignore'):
+            rms = self.rms()
+        if not (math.isfinite(rms) and rms <= MAX_ELEVATION):
+            raise ValueError(f'iso8608 gd0 ({self.gd_n0:g} m^3), waviness ({self.waviness:g}) and '
+                             f'n_min ({self.n_min:g} cycles/m) give an rms elevation of {rms:g} '
+                             f'm, more than {MAX_ELEVATION:g} m')
 
     @property
     def gd_n0(self) -> float:
@@ -886,6 +953,14 @@ def read_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
     """
     name = os.fspath(path)
     try:
+        # Checked before opening: a FIFO would block the open, a device (/dev/zero) never ends.
+        info = os.stat(name)
+        if not stat.S_ISREG(info.st_mode):
+            kind = 'a directory' if stat.S_ISDIR(info.st_mode) else 'not a regular file'
+            raise ValueError(f"csv '{name}': {kind}, expected a text file of chainage m, "
+                             'elevation m')
+        if info.st_size > MAX_CSV_BYTES:
+            raise ValueError(f"csv '{name}': {info.st_size} bytes, more than {MAX_CSV_BYTES}")
         with open(name, encoding='utf-8') as fh:
             lines = fh.read().splitlines()
     except OSError as exc:
@@ -916,6 +991,10 @@ def read_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
         if not (math.isfinite(vals[0]) and math.isfinite(vals[1])):
             raise ValueError(f"csv '{name}' line {lineno}: chainage (m) and elevation (m) must be "
                              f'finite, got {parts[0]}, {parts[1]}')
+        if abs(vals[0]) > MAX_CHAINAGE or abs(vals[1]) > MAX_ELEVATION:
+            raise ValueError(f"csv '{name}' line {lineno}: chainage must be within "
+                             f'+-{MAX_CHAINAGE:g} m and elevation within +-{MAX_ELEVATION:g} m, '
+                             f'got {parts[0]}, {parts[1]}')
         if xs and vals[0] <= xs[-1]:
             raise ValueError(f"csv '{name}' line {lineno}: chainage (m) must be strictly "
                              f'increasing, got {vals[0]:g} m after {xs[-1]:g} m')
@@ -943,11 +1022,12 @@ def from_csv(path: str | os.PathLike, dx: float | None = None) -> RoadProfile:
                 _UNIFORM_RTOL * step_:
             return RoadProfile(float(x[0]), span / (x.size - 1), z)
     else:
-        step_ = _positive(f"csv '{os.fspath(path)}' dx", dx, 'm')
+        step_ = _length(f"csv '{os.fspath(path)}' dx", dx)
     n = int(math.floor((x[-1] - x[0]) / step_ * (1.0 + 1e-12))) + 1
     if n < 2:
         raise ValueError(f"csv '{os.fspath(path)}': dx ({step_:g} m) longer than the profile "
                          f'({x[-1] - x[0]:g} m)')
+    _sample_count(f"csv '{os.fspath(path)}' resampled at dx {step_:g} m", n)
     xg = x[0] + step_ * np.arange(n, dtype=np.float64)
     return RoadProfile(float(x[0]), step_, np.interp(xg, x, z))
 
@@ -971,6 +1051,16 @@ def write_csv(road: Road, path: str | os.PathLike, x0: float | None = None,
 # -------------------------------------------------------------------------------------------------
 
 
+def _footprint_length(name: str, length, profile: RoadProfile) -> float:
+    # The kernel spans up to 20 footprint lengths: a footprint longer than the road would only
+    # allocate a kernel of absurd size (1e9 m at dx 0.05 m: 4e11 samples).
+    length = _positive(name, length, 'm')
+    if length > max(profile.length, profile.dx):
+        raise ValueError(f'{name} ({length:g} m) must not exceed the profile length '
+                         f'({profile.length:g} m)')
+    return length
+
+
 def moving_average(profile: RoadProfile, length: float) -> RoadProfile:
     """Return the moving average of ``profile`` over ``length`` (m), rounded to whole samples.
 
@@ -979,7 +1069,7 @@ def moving_average(profile: RoadProfile, length: float) -> RoadProfile:
     """
     if not isinstance(profile, RoadProfile):
         raise ValueError('moving_average needs a RoadProfile (sample analytic roads first)')
-    length = _positive('moving average length', length, 'm')
+    length = _footprint_length('moving average length', length, profile)
     k = max(1, int(math.floor(length / profile.dx + 0.5)))
     if k == 1:
         return profile
@@ -1002,7 +1092,7 @@ def envelope(profile: RoadProfile, length: float, kind: str = 'sinc2',
     """
     if not isinstance(profile, RoadProfile):
         raise ValueError('envelope needs a RoadProfile (sample analytic roads first)')
-    length = _positive('envelope length', length, 'm')
+    length = _footprint_length('envelope length', length, profile)
     if kind in ('average', 'moving_average', 'mean'):
         return moving_average(profile, length)
     if kind != 'sinc2':

@@ -7,9 +7,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
+import os
+import re
+import stat
 from pathlib import Path
 from typing import Any, Mapping
 
+import numpy as np
 import yaml
 
 STANDARD_GRAVITY = 9.80665
@@ -46,10 +51,13 @@ DESCRIPTIONS = {
 
 # Bounds keep every accepted parameter set numerically meaningful (no overflow in the matrix
 # exponential, no NaN model). They are far outside any road vehicle.
+# Masses, inertias and stiffnesses have a floor: a vanishing mass (1e-300 kg) is "valid" but
+# overflows M^-1 K and the discretization into inf/NaN, a vanishing tyre stiffness the static
+# tyre deflection m g / k of the contact model.
 _BOUNDS = {
-    'kg': (0.0, 1.0e6, False),        # (low, high, low allowed)
-    'kg m^2': (0.0, 1.0e8, False),
-    'N/m': (0.0, 1.0e10, False),
+    'kg': (1.0e-3, 1.0e6, True),      # (low, high, low allowed)
+    'kg m^2': (1.0e-3, 1.0e8, True),
+    'N/m': (1.0e-3, 1.0e10, True),
     'N s/m': (0.0, 1.0e8, True),
     'm': (0.0, 50.0, True),
     'm/s^2': (0.0, 100.0, False),
@@ -64,9 +72,13 @@ def _check_field(name: str, value: Any) -> float:
             value = float(value)
         except ValueError:
             pass
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise ValueError(f'{name} ({DESCRIPTIONS[name]}, {unit}) must be a number, got {value!r}')
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:  # an int beyond the float range, e.g. 10**400
+        raise ValueError(f'{name} ({DESCRIPTIONS[name]}, {unit}) must be finite, got an integer '
+                         f'of {len(str(abs(int(value))))} digits') from None
     low, high, low_ok = _BOUNDS[unit]
     if not math.isfinite(value):
         raise ValueError(f'{name} ({DESCRIPTIONS[name]}, {unit}) must be finite, got {value}')
@@ -168,18 +180,44 @@ def default_presets_path() -> Path:
     return Path(__file__).resolve().parent.parent / 'data' / 'vehicles.yaml'
 
 
-def load_presets(path: str | Path | None = None) -> dict[str, dict[str, Any]]:
-    """Load and check a presets file: ``{name: {model, source, params}}``."""
-    path = Path(path) if path is not None else default_presets_path()
+MAX_VEHICLE_FILE_BYTES = 1 << 20
+"""Largest vehicle YAML file read (bytes): presets are a few kB."""
+
+
+def _read_yaml(path: Path) -> Any:
+    """Parse a vehicle YAML file; every failure is a one-line ValueError naming the file."""
     try:
+        # Checked before opening: a FIFO would block the open, a device (/dev/zero) never ends.
+        info = os.stat(path)
+        if not stat.S_ISREG(info.st_mode):
+            kind = 'a directory' if stat.S_ISDIR(info.st_mode) else 'not a regular file'
+            raise ValueError(f'vehicle file {path}: {kind}, expected a YAML file')
+        if info.st_size > MAX_VEHICLE_FILE_BYTES:
+            raise ValueError(f'vehicle file {path}: {info.st_size} bytes, more than '
+                             f'{MAX_VEHICLE_FILE_BYTES}: not a vehicle preset file')
         text = path.read_text(encoding='utf-8')
     except OSError as exc:
-        raise ValueError(f'vehicle file {path}: cannot read ({exc.strerror})') from None
+        raise ValueError(f'vehicle file {path}: cannot read ({exc.strerror or exc})') from None
+    except UnicodeDecodeError:
+        raise ValueError(f'vehicle file {path}: not a UTF-8 text file') from None
+    except ValueError as exc:
+        if str(exc).startswith('vehicle file'):
+            raise
+        # e.g. "embedded null byte" from os.stat on a hostile name
+        raise ValueError(f'vehicle file {str(path)!r}: cannot read ({exc})') from None
     try:
-        data = yaml.safe_load(text)
+        return yaml.safe_load(text)
     except yaml.YAMLError as exc:
         first = str(exc).splitlines()[0] if str(exc) else 'syntax error'
         raise ValueError(f'vehicle file {path}: not valid YAML ({first})') from None
+    except RecursionError:
+        raise ValueError(f'vehicle file {path}: not valid YAML (nested too deeply)') from None
+
+
+def load_presets(path: str | Path | None = None) -> dict[str, dict[str, Any]]:
+    """Load and check a presets file: ``{name: {model, source, params}}``."""
+    path = Path(path) if path is not None else default_presets_path()
+    data = _read_yaml(path)
     if not isinstance(data, dict) or not data:
         raise ValueError(f'vehicle file {path}: expected a mapping of preset names')
     for name, entry in data.items():
@@ -195,9 +233,13 @@ def make_params(model: str, values: Mapping[str, Any]) -> VehicleParams:
     """Build the validated parameter dataclass of a dynamic model from a mapping."""
     if model not in PARAMS_CLASS:
         raise ValueError(f'model must be one of {", ".join(DYNAMIC_KINDS)}, got {model!r}')
+    if not isinstance(values, Mapping):
+        raise ValueError(f'{model} parameters must be a mapping of name: value, got '
+                         f'{type(values).__name__}')
     cls = PARAMS_CLASS[model]
     names = [f.name for f in dataclasses.fields(cls)]
-    unknown = sorted(set(values) - set(names))
+    # str keys: a YAML mapping may hold numbers or None as keys, which do not sort with str.
+    unknown = sorted({str(k) for k in values} - set(names))
     if unknown:
         raise ValueError(
             f'unknown {model} parameter {unknown[0]!r}; known: {", ".join(names)}')
@@ -221,16 +263,26 @@ def vehicle_params(model: str, vehicle: str | Path | None = None,
     if model not in MODEL_KINDS:
         raise ValueError(f'model must be one of {", ".join(MODEL_KINDS)}, got {model!r}')
     vehicle = DEFAULT_PRESET[model] if vehicle in (None, '') else str(vehicle)
-    preset_model, values = _resolve_vehicle(vehicle)
+    preset_model, values, origin = _resolve_vehicle(vehicle)
     if model != 'static' and preset_model != model:
         raise ValueError(
             f'vehicle {vehicle!r} is a {preset_model} vehicle; it cannot drive the {model} model')
     merged = dict(values)
     merged.update(overrides or {})
-    return make_params(preset_model, merged)
+    try:
+        return make_params(preset_model, merged)
+    except ValueError as exc:
+        # A bad value read from a user's file: say which file and preset it came from (the
+        # message already names the parameter).  An override's error is the caller's own.
+        from_override = any(re.match(rf"{re.escape(str(k))}\b|.*'{re.escape(str(k))}'",
+                                     str(exc)) for k in (overrides or {}))
+        if origin is None or from_override:
+            raise
+        raise ValueError(f'{origin}: {exc}') from None
 
 
-def _resolve_vehicle(vehicle: str) -> tuple[str, dict[str, Any]]:
+def _resolve_vehicle(vehicle: str) -> tuple[str, dict[str, Any], str | None]:
+    """Return (model, parameter values, origin): origin names a user's file, else None."""
     path, sep, name = vehicle.rpartition(':')
     if not (sep and path.lower().endswith(('.yaml', '.yml'))):
         path, name = vehicle, ''
@@ -240,17 +292,11 @@ def _resolve_vehicle(vehicle: str) -> tuple[str, dict[str, Any]]:
     if vehicle not in presets:
         raise ValueError(f'unknown vehicle preset {vehicle!r}; known: {", ".join(presets)}')
     entry = presets[vehicle]
-    return entry['model'], dict(entry['params'])
+    return entry['model'], dict(entry['params']), None
 
 
-def _vehicle_from_file(path: Path, name: str | None) -> tuple[str, dict[str, Any]]:
-    try:
-        raw = yaml.safe_load(path.read_text(encoding='utf-8'))
-    except OSError as exc:
-        raise ValueError(f'vehicle file {path}: cannot read ({exc.strerror})') from None
-    except yaml.YAMLError as exc:
-        first = str(exc).splitlines()[0] if str(exc) else 'syntax error'
-        raise ValueError(f'vehicle file {path}: not valid YAML ({first})') from None
+def _vehicle_from_file(path: Path, name: str | None) -> tuple[str, dict[str, Any], str]:
+    raw = _read_yaml(path)
     if isinstance(raw, dict) and 'model' in raw and 'params' in raw:
         raw = {path.stem: raw}
     if isinstance(raw, dict) and raw and all(isinstance(v, dict) for v in raw.values()):
@@ -258,5 +304,6 @@ def _vehicle_from_file(path: Path, name: str | None) -> tuple[str, dict[str, Any
         key = name or next(iter(presets))
         if key not in presets:
             raise ValueError(f'vehicle file {path}: no preset {key!r}; has {", ".join(presets)}')
-        return presets[key]['model'], dict(presets[key]['params'])
+        return (presets[key]['model'], dict(presets[key]['params']),
+                f'vehicle file {path}, preset {key!r}')
     raise ValueError(f'vehicle file {path}: expected presets `NAME: {{model: ..., params: {{...}}}}`')

@@ -244,7 +244,7 @@ def pointcloud2_to_arrays(msg: PointCloud2, required: Sequence[str] = PROFILE_FI
         if d.size and not np.all(d > 0.0):
             k = int(np.flatnonzero(~(d > 0.0))[0])
             raise ValueError(f'field {sorted_by!r} must be strictly increasing: point {k + 1} '
-                             f'({s[k + 1]!r}) after point {k} ({s[k]!r})')
+                             f'({float(s[k + 1])!r}) after point {k} ({float(s[k])!r})')
     return out
 
 
@@ -309,7 +309,11 @@ def parse_road_info(msg: DiagnosticStatus) -> RoadInfo:
     kv = {v.key: v.value for v in msg.values}
     try:
         sec_text, _, nsec_text = kv['stamp'].partition('.')
-        stamp = Time(sec=int(sec_text), nanosec=int(nsec_text or 0))
+        sec, nsec = int(sec_text), int(nsec_text or 0)
+        # Time() does not check its ranges: '5.-3' would be a stamp 3 ns before 5 s.
+        if not (-2 ** 31 <= sec < 2 ** 31 and 0 <= nsec < 1_000_000_000):
+            raise ValueError(f'stamp {kv["stamp"]!r} is not sec.nanosec (int32, 0..999999999)')
+        stamp = Time(sec=sec, nanosec=nsec)
         info = RoadInfo(stamp=stamp, frame_id=kv['frame_id'], chunks=int(kv['chunks']),
                         points=int(kv['points']), x_first=float(kv['x_first']),
                         x_last=float(kv['x_last']), message=msg.message,
@@ -323,6 +327,10 @@ def parse_road_info(msg: DiagnosticStatus) -> RoadInfo:
     if info.chunks < 1 or info.points < info.chunks:
         raise ValueError(f'road info: chunks ({info.chunks}) must be >= 1 and <= points '
                          f'({info.points})')
+    if not (math.isfinite(info.x_first) and math.isfinite(info.x_last)
+            and info.x_first <= info.x_last):
+        raise ValueError(f'road info: x_first ({info.x_first!r} m) and x_last ({info.x_last!r} m) '
+                         'must be finite with x_first <= x_last')
     return info
 
 
@@ -350,15 +358,28 @@ class RoadAssembler:
     completed road is ignored, and at most ``max_pending`` incomplete stamps are kept (oldest
     dropped), so a late joiner that gets old history first still ends with the newest road.
 
+    A road announced by its info whose chunks never all come raises nothing when its messages
+    arrive: it is given up later, when a newer road completes or too many are pending, and
+    :meth:`pop_abandoned` returns why, for the caller to log.
+
     :param max_pending: incomplete roads kept at once
+    :param max_pending_points: points of incomplete roads kept at once; a chunk beyond it is
+        refused (ValueError), so a flood of chunks that never complete cannot exhaust memory
     """
 
-    def __init__(self, max_pending: int = 4):
+    def __init__(self, max_pending: int = 4, max_pending_points: int = 20_000_000):
         """Start empty."""
         self.max_pending = int(max_pending)
+        self.max_pending_points = int(max_pending_points)
         self.latest: Optional[AssembledRoad] = None
         self._chunks = {}  # stamp_ns -> {x_first: (frame_id, arrays)}
         self._infos = {}  # stamp_ns -> RoadInfo
+        self._abandoned = []  # reasons incomplete roads were given up, until pop_abandoned()
+
+    def pop_abandoned(self) -> list:
+        """Return (and forget) why incomplete roads were given up since the last call."""
+        out, self._abandoned = self._abandoned, []
+        return out
 
     def _stale(self, key: int) -> bool:
         return self.latest is not None and key <= self.latest.stamp_ns
@@ -369,6 +390,19 @@ class RoadAssembler:
         if self._stale(key):
             return None
         arrays = pointcloud2_to_arrays(msg)
+        pending = sum(a['x'].size for parts in self._chunks.values() for _, a in parts.values())
+        if pending + arrays['x'].size > self.max_pending_points:
+            # Make room by dropping older incomplete roads; refuse the chunk if that is not
+            # enough (its own road is already too big).
+            for k in sorted(set(self._chunks) | set(self._infos)):
+                if k >= key or pending + arrays['x'].size <= self.max_pending_points:
+                    break
+                pending -= sum(a['x'].size for _, a in self._chunks.get(k, {}).values())
+                self._drop(k, 'too many points of incomplete roads')
+            if pending + arrays['x'].size > self.max_pending_points:
+                raise ValueError(f'chunk of {arrays["x"].size} points with stamp '
+                                 f'{_stamp_text(msg.header.stamp)} would exceed '
+                                 f'{self.max_pending_points} points of incomplete roads')
         self._chunks.setdefault(key, {})[float(arrays['x'][0])] = (msg.header.frame_id, arrays)
         return self._complete(key)
 
@@ -381,7 +415,15 @@ class RoadAssembler:
         self._infos[key] = info
         return self._complete(key)
 
-    def _drop(self, key: int) -> None:
+    def _drop(self, key: int, why: Optional[str] = None) -> None:
+        # Only announced roads (their road/info came) are reported: chunks without an info are
+        # normal for a late joiner, whose transient_local history holds older roads' chunks
+        # but only the newest info.
+        info = self._infos.get(key)
+        if why is not None and info is not None:
+            self._abandoned.append(
+                f'road with stamp {_stamp_text(info.stamp)} given up incomplete '
+                f'({len(self._chunks.get(key, {}))} of {info.chunks} chunk(s) came): {why}')
         self._chunks.pop(key, None)
         self._infos.pop(key, None)
 
@@ -403,6 +445,16 @@ class RoadAssembler:
             x = np.concatenate([a['x'] for _, a in ordered])
             if not np.all(np.diff(x) > 0.0):
                 reason = 'chunks overlap in x (chainage must be strictly increasing)'
+            else:
+                # The announced extent must be the chunks' one: a road that lost its first or
+                # last chunk while the counts still match (a lying or buggy publisher) is caught
+                # here.  Other publishers may print fewer digits than repr: allow a millionth of
+                # a sample spacing, or 1e-9 relative.
+                spacing = (x[-1] - x[0]) / max(x.size - 1, 1)
+                tol = max(1e-6 * spacing, 1e-9 * max(1.0, abs(x[0]), abs(x[-1])))
+                if abs(x[0] - info.x_first) > tol or abs(x[-1] - info.x_last) > tol:
+                    reason = (f'chunks span {float(x[0])!r} .. {float(x[-1])!r} m, info '
+                              f'announced x_first {info.x_first!r} .. x_last {info.x_last!r} m')
         if reason is not None:
             self._drop(key)
             raise ValueError(f'road with stamp {_stamp_text(info.stamp)} is inconsistent: '
@@ -412,13 +464,13 @@ class RoadAssembler:
                              z=np.concatenate([a['z'] for _, a in ordered]))
         self.latest = road
         for k in [k for k in set(self._chunks) | set(self._infos) if k <= key]:
-            self._drop(k)
+            self._drop(k, None if k == key else 'a newer road is complete')
         return road
 
     def _prune(self) -> None:
         keys = sorted(set(self._chunks) | set(self._infos))
         for k in keys[:max(0, len(keys) - self.max_pending)]:
-            self._drop(k)
+            self._drop(k, f'more than {self.max_pending} incomplete roads')
 
 
 # --------------------------------------------------------------------------------------------------

@@ -1,0 +1,283 @@
+"""Clock and time: vehicle_node in lockstep with a /clock that pauses, jumps and ends the road.
+
+Node tests (in-process, own Context, ``use_sim_time``): a paused clock publishes nothing beyond
+the last step; a backward jump resets the vehicle to rest at ``start_x`` with one warning and is
+counted in ``clock_resets``; a forward jump within ``max_lag`` is caught up in bounded ticks with
+no load lost; one beyond ``max_lag`` is skipped with one warning, counted in ``skipped_steps``,
+and the node keeps responding; at the end of the road ``stop`` ends the publishing (diagnostics
+say so) and ``wrap`` keeps the vehicle going with the chainage wrapped.
+
+The wall clock cannot be changed from a test, so the "system clock changes" case is tested on
+the pure scheduler (``StepScheduler`` with the wall-clock half-step offset): backward and forward
+jumps of ``now``, and a property test over random clock histories.
+"""
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from vload_ros.core.clock import StepScheduler, TickKind
+
+MS = 1_000_000
+
+
+# -- the pure scheduler: system clock jumps --------------------------------------------------
+def wall(dt_ns=MS, **kw):
+    """A scheduler as vehicle_node makes it without use_sim_time (half-step offset)."""
+    return StepScheduler(dt_ns, start_offset_ns=dt_ns // 2, **kw)
+
+
+def test_wall_clock_small_backward_slew_is_absorbed_large_one_resets():
+    s = wall()
+    t = 1_700_000_000 * 10 ** 9           # a realistic epoch time, ns
+    s.plan(t)
+    for k in range(1, 101):
+        assert s.plan(t + k * MS).steps == 1
+    # NTP slews the clock back by 0.3 ms: no step is repeated, nothing is reset.
+    t += 100 * MS
+    assert s.plan(t - 300_000).kind is TickKind.STEP and s.resets == 0
+    assert s.plan(t + MS).steps == 1
+    # The administrator sets the clock back by an hour: reset (the caller warns and restarts).
+    plan = s.plan(t - 3600 * 10 ** 9)
+    assert plan.kind is TickKind.RESET and plan.steps == 0 and s.resets == 1
+    assert s.sim_time_ns == t - 3600 * 10 ** 9 - MS // 2 and s.steps_done == 0
+    # ... after which it steps normally on the new time line.
+    assert [s.plan(t - 3600 * 10 ** 9 + k * MS).steps for k in range(1, 6)] == [1] * 5
+
+
+def test_wall_clock_forward_jump_skips_beyond_max_lag_and_counts():
+    s = wall(max_steps_per_tick=200, max_lag_ns=10 ** 9)
+    t = 1_700_000_000 * 10 ** 9
+    s.plan(t)
+    s.plan(t + MS)
+    # Suspend/resume or a clock set forward by an hour.
+    plan = s.plan(t + MS + 3600 * 10 ** 9)
+    assert plan.kind is TickKind.SKIP and plan.late
+    assert plan.steps == 200 and plan.skipped == 3_600_000 - 200
+    assert s.skipped_steps == 3_600_000 - 200 and s.resets == 0
+    assert s.plan(t + 2 * MS + 3600 * 10 ** 9).steps == 1       # responding, on time again
+    # Far beyond any int64 clock still gives whole numbers (Python ints).
+    plan = s.plan(t + 10 ** 20)
+    assert plan.kind is TickKind.SKIP and plan.skipped + plan.steps == (
+        t + 10 ** 20 - (t + 2 * MS + 3600 * 10 ** 9)) // MS
+
+
+def test_forward_jump_within_max_lag_is_caught_up_in_bounded_ticks():
+    s = wall(max_steps_per_tick=200, max_lag_ns=10 ** 9)
+    s.plan(0)
+    t = 500 * MS
+    steps = [s.plan(t).steps for _ in range(4)]
+    assert steps == [200, 200, 100, 0] and s.skipped_steps == 0
+    assert s.late_ticks == 3
+
+
+@settings(max_examples=200, deadline=None)
+@given(dt_ns=st.sampled_from([10 ** 4, MS, 10 ** 8]), offset=st.booleans(),
+       max_steps=st.integers(1, 300), lag_steps=st.integers(1, 2000),
+       moves=st.lists(st.one_of(st.integers(0, 3 * MS), st.integers(-5 * MS, 0),
+                                st.integers(-10 ** 12, 10 ** 12),
+                                st.sampled_from([0, 0, 1, -1, 10 ** 15, -10 ** 15])),
+                      min_size=1, max_size=60))
+def test_scheduler_invariants_over_any_clock_history(dt_ns, offset, max_steps, lag_steps, moves):
+    s = StepScheduler(dt_ns, max_steps, lag_steps * dt_ns, start_offset_ns=dt_ns // 2 * offset)
+    now = 1_700_000_000 * 10 ** 9
+    s.plan(now)
+    resets = skipped = 0
+    for move in moves:
+        before = s.sim_time_ns
+        now += move
+        plan = s.plan(now)
+        if now < before:
+            # Backwards past the model's time: reset, nothing run; never anything else.
+            resets += 1
+            assert plan.kind is TickKind.RESET and plan.steps == 0
+            assert s.sim_time_ns == now - s.start_offset_ns
+            continue
+        assert plan.kind in (TickKind.STEP, TickKind.SKIP)
+        assert 0 <= plan.steps <= max_steps
+        # Whole steps only, never past now, and the lag left is bounded.
+        assert s.sim_time_ns == before + (plan.steps + plan.skipped) * dt_ns
+        assert 0 <= now - s.sim_time_ns
+        assert now - s.sim_time_ns < (lag_steps + max_steps + 1) * dt_ns
+        if plan.kind is TickKind.SKIP:
+            assert plan.skipped > 0 and now - s.sim_time_ns < dt_ns
+        skipped += plan.skipped
+        assert s.sim_time_ns == s.origin_ns + (s.steps_done + s.skipped_since_origin) * dt_ns
+    assert s.resets == resets and s.skipped_steps == skipped
+
+
+# -- vehicle_node on /clock ------------------------------------------------------------------
+@pytest.fixture
+def lockstep(make_node, ros_executor):
+    """A factory: vehicle_node (use_sim_time) on ``road`` with ``params``, driven by Lockstep."""
+    from rclpy.parameter import Parameter
+
+    from _lockstep import Lockstep
+    from _road_source import RoadSource
+    from vload_ros.vehicle_node import VehicleNode
+
+    def factory(road, model='hcm4', **params):
+        helper = make_node('node_clock_helper')
+        wheels = ('wheel',) if model in ('1dof', 'qcm') else ('front', 'rear')
+        lock = Lockstep(helper, ros_executor, wheels=wheels)
+        values = dict(use_sim_time=True, model=model, speed=20.0, start_x=5.0, dt=0.001)
+        values.update(params)
+        lock.node = make_node(VehicleNode, parameter_overrides=[
+            Parameter(k, value=v) for k, v in values.items()])
+        RoadSource(helper).publish(road, 1)
+        lock.t0 = lock.start()
+        return lock
+    return factory
+
+
+def _road(length=400.0):
+    from vload_ros.core.road import iso8608
+    return iso8608('C', length=length, dx=0.05, seed=5)
+
+
+def _stamps(msgs):
+    from _lockstep import stamp_ns
+    return np.array([stamp_ns(m) for m in msgs], dtype=np.int64)
+
+
+def test_paused_clock_publishes_nothing_beyond_the_last_step(lockstep):
+    drive = lockstep(_road())
+    drive.advance(30)
+    counts = (len(drive.wrenches['front']), len(drive.joints), len(drive.odom))
+    assert counts[0] == 31
+    # The co-simulation pauses: the same time again and again, then no /clock at all.
+    for _ in range(20):
+        drive.publish(drive.t_ns)
+        drive.idle(0.01)
+    drive.idle(0.3)
+    assert (len(drive.wrenches['front']), len(drive.joints), len(drive.odom)) == counts
+    assert _stamps(drive.wrenches['front'])[-1] == drive.t_ns
+    diag = drive.wait_diag(lambda d: int(d['steps']) == 30)
+    assert diag['steps'] == '30' and float(diag['real_time_factor']) == 0.0
+    # Resumed: exactly the next step.
+    drive.advance(1, step_ms=1)
+    assert _stamps(drive.wrenches['front'])[-1] == drive.t_ns
+    assert len(drive.wrenches['front']) == counts[0] + 1
+    assert drive.warnings() == []
+
+
+def test_backward_jump_resets_to_rest_at_start_with_one_warning(lockstep):
+    drive = lockstep(_road())
+    drive.advance(100)
+    assert drive.points['front'][-1].point.x == pytest.approx(5.0 + 20.0 * 0.1)
+    back = drive.t0 + 40 * MS
+    drive.publish(back)
+    assert drive.wait_warning('clock jumped backwards')
+    from ros_helpers import spin_until
+    assert spin_until(drive.executor, lambda: drive.caught_up(back) and _stamps(
+        drive.wrenches['front'])[-1] == back, 5.0)
+    # Reset: at rest (every DOF 0) with the front tyre at start_x, stamped with the new time.
+    assert drive.points['front'][-1].point.x == 5.0
+    assert list(drive.joints[-1].position) == [0.0] * 4
+    assert _stamps(drive.joints)[-1] == back
+    drive.t_ns = back
+    drive.advance(20)
+    tail = _stamps(drive.wrenches['front'])[-21:]
+    np.testing.assert_array_equal(tail, back + MS * np.arange(21))
+    x = [m.point.x for m in drive.points['front'][-21:]]
+    np.testing.assert_allclose(x, 5.0 + 0.02 * np.arange(21), rtol=0, atol=1e-9)
+    diag = drive.wait_diag(lambda d: d['clock_resets'] == '1')
+    assert diag['clock_resets'] == '1' and diag['skipped_steps'] == '0'
+    assert len(drive.warnings('clock jumped backwards')) == 1
+
+
+def test_forward_jump_within_max_lag_is_caught_up_without_losing_a_load(lockstep):
+    drive = lockstep(_road(), max_steps_per_tick=200, max_lag=1.0)
+    drive.advance(10)
+    # 500 ms at once (a co-simulation that took one big step): more than one tick's worth.
+    target = drive.t_ns + 500 * MS
+    drive.publish(target)
+    drive.idle(0.1)
+    from ros_helpers import spin_until
+    t = target
+    for _ in range(10):                      # the clock moves on by 1 ms: catch-up continues
+        if drive.caught_up(target):
+            break
+        t += MS
+        drive.publish(t)
+        spin_until(drive.executor, lambda: drive.caught_up(target), 0.5)
+    assert drive.caught_up(target)
+    drive.t_ns = t
+    drive.advance(10)
+    stamps = _stamps(drive.wrenches['front'])
+    np.testing.assert_array_equal(stamps, drive.t0 + MS * np.arange(stamps.size))  # no gap
+    per_tick = np.diff(_stamps(drive.joints))
+    assert per_tick.max() <= 200 * MS, per_tick.max()    # bounded: at most 200 steps a tick
+    assert per_tick.max() == 200 * MS                    # and the bound was reached
+    diag = drive.wait_diag(lambda d: int(d['steps']) == stamps.size - 1)
+    assert diag['skipped_steps'] == '0' and drive.warnings() == []
+
+
+def test_forward_jump_beyond_max_lag_skips_with_a_warning_and_keeps_responding(lockstep):
+    drive = lockstep(_road(), max_steps_per_tick=200, max_lag=1.0)
+    drive.advance(10)
+    before = drive.t_ns
+    jump = before + 10 * 10 ** 9          # the co-simulation jumps 10 s ahead
+    drive.publish(jump)
+    from ros_helpers import spin_until
+    assert spin_until(drive.executor, lambda: drive.caught_up(jump), 5.0)
+    warned = drive.wait_warning('skipped')
+    assert len(warned) == 1 and '9800 steps' in warned[0]
+    stamps = _stamps(drive.wrenches['front'])
+    gaps = np.flatnonzero(np.diff(stamps) != MS)
+    assert gaps.size == 1                                  # one gap: the skipped 9.8 s
+    assert stamps[gaps[0] + 1] - stamps[gaps[0]] == 9801 * MS
+    assert stamps[gaps[0]] == before
+    # Responding at once, step by step.
+    drive.advance(5, step_ms=1)
+    assert _stamps(drive.wrenches['front'])[-1] == drive.t_ns
+    diag = drive.wait_diag(lambda d: d['skipped_steps'] == '9800')
+    assert diag['skipped_steps'] == '9800' and diag['_message'] == 'steps skipped (stall)'
+    assert diag['_level'] == 1                           # WARN
+    assert np.all(np.isfinite([m.wrench.force.z for m in drive.wrenches['front']]))
+
+
+def test_end_of_road_stop_ends_publishing_and_diagnostics_say_so(lockstep):
+    road = _road(length=30.0)
+    drive = lockstep(road, end_of_road='stop')
+    # 25 m to the end at 20 m/s: 1250 steps; drive until the node stops acknowledging.
+    from ros_helpers import spin_until
+    for _ in range(200):
+        target = drive.t_ns + 10 * MS
+        drive.publish(target)
+        if not spin_until(drive.executor, lambda: drive.caught_up(target), 1.0):
+            break
+    drive.idle(0.2)
+    n = len(drive.wrenches['front'])
+    x = [m.point.x for m in drive.points['front']]
+    # The last load is at the end (or the first step past it): no further step, no gap.
+    assert x[-1] + 0.02 > road.x_end and x[-1] <= road.x_end + 0.02 + 1e-9, x[-3:]
+    assert 1250 <= n <= 1252
+    np.testing.assert_array_equal(_stamps(drive.wrenches['front']), drive.t0 + MS * np.arange(n))
+    drive.publish(drive.t_ns + 100 * MS)               # more clock: nothing more
+    drive.idle(0.3)
+    assert len(drive.wrenches['front']) == n
+    assert len(drive.warnings('end of road reached')) == 1
+    diag = drive.wait_diag(lambda d: d['_message'] == 'stopped at end of road')
+    assert diag['_message'] == 'stopped at end of road' and diag['_level'] == 1
+    assert float(diag['road_left_m']) < 0.0
+
+
+def test_end_of_road_wrap_keeps_going_with_the_chainage_wrapped(lockstep):
+    road = _road(length=30.0)                          # periodic: z[-1] == z[0]
+    drive = lockstep(road, end_of_road='wrap')
+    drive.advance(2000)                                # 40 m: past the end once
+    stamps = _stamps(drive.wrenches['front'])
+    np.testing.assert_array_equal(stamps, drive.t0 + MS * np.arange(2001))   # no step lost
+    x = np.array([m.point.x for m in drive.points['front']])
+    dx = np.diff(x)
+    wraps = np.flatnonzero(dx < 0)
+    assert wraps.size == 1, wraps
+    assert np.all(np.abs(np.delete(dx, wraps) - 0.02) < 1e-9)   # 20 m/s x 1 ms elsewhere
+    assert road.x_start <= x[wraps[0] + 1] <= road.x_end
+    assert np.all((x >= road.x_start) & (x <= road.x_end + 0.02))
+    z = np.array([m.point.z for m in drive.points['front']])
+    np.testing.assert_allclose(z, road.elevation(x), atol=1e-12)
+    forces = np.array([m.wrench.force.z for m in drive.wrenches['front']])
+    assert np.all(np.isfinite(forces)) and np.all(forces <= 0.0)
+    diag = drive.wait_diag(lambda d: int(d['steps']) == 2000)
+    assert diag['_message'] == 'running' and drive.warnings() == []

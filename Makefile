@@ -45,11 +45,11 @@ PARAMS_FILE ?=
 # Run a command in the project environment (venv or /opt/ros, install/, DDS variables).
 IN_ENV := export VLOAD_VENV=$(abspath $(VENV)) && source ./env.sh &&
 
-.PHONY: help setup venv build test run bench sim clean distclean
+.PHONY: help setup venv build test run bench sim soak clean distclean
 
 help:
 	@sed -n '1,11p' Makefile
-	@echo 'targets: setup build test run bench sim clean distclean'
+	@echo 'targets: setup build test run bench sim soak clean distclean'
 	@echo 'variables: ARGS= PARAMS_FILE= PYTEST_ARGS= COLCON_ARGS=--symlink-install PYTHON= VENV='
 
 # ---------------------------------------------------------------- set-up
@@ -143,6 +143,11 @@ bench: build
 
 sim: build
 	@$(IN_ENV) vload-sim $(ARGS)
+
+# Soak: vehicle_node for 1 h of simulated time in lockstep with /clock (a few minutes of wall
+# time); not part of test or bench.  Shorter: make soak ARGS='--sim-seconds 60'.
+soak: build
+	@$(IN_ENV) python bench/soak/soak_vehicle_node.py $(ARGS)
 
 clean:
 	rm -rf build install log .pytest_cache .hypothesis

@@ -216,7 +216,8 @@ def test_good_files_work(tmp_path, out_dir):
     assert sorted(p.name for p in out_dir.iterdir()) == ['loads.csv', 'road.csv']
     table = np.loadtxt(out_dir / 'road.csv', delimiter=',', skiprows=1)
     np.testing.assert_allclose(table[:, 1], R.from_csv(csv).z, atol=1e-12)
-    assert (out_dir / 'road.csv').stat().st_mode & 0o777 == 0o666 & ~_umask()
+    for name in ('road.csv', 'loads.csv'):     # not the 0600 of the temporary file
+        assert (out_dir / name).stat().st_mode & 0o777 == 0o666 & ~_umask()
 
 
 def _umask():

@@ -242,6 +242,10 @@ class _Output:
             np.savez(self._fh, **{c: data[c] for c in self.columns})
         self._fh.close()
         self._fh = None
+        # mkstemp makes the file private (0600); give it the permissions open() would.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(self._tmp, 0o666 & ~umask)
         os.replace(self._tmp, self.path)
         self._tmp = None
 

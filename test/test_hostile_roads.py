@@ -38,6 +38,7 @@ from _lockstep import Lockstep, stamp_ns  # noqa: E402
 from _road_source import RoadSource  # noqa: E402
 
 F64 = PointField.FLOAT64
+GIVEN_UP = 'given up incomplete'
 SPEED, START_X, DT = 20.0, 5.0, 1e-3
 
 
@@ -251,7 +252,7 @@ def test_hostile_road_messages_are_logged_once_and_ignored(drive):
                 (label, drive.warnings()[n_warn:])
         # Keep driving: the loads keep coming, one per clock step.
         drive.advance(20)
-        new = drive.warnings()[n_warn:]
+        new = [w for w in drive.warnings()[n_warn:] if GIVEN_UP not in w]
         assert len(new) == (0 if reason is None else 1), (label, new)
         if reason is not None:
             assert 'ignored' in new[0] and reason in new[0], (label, new[0])
@@ -276,6 +277,7 @@ def test_hostile_road_messages_are_logged_once_and_ignored(drive):
     diag = drive.wait_diag(lambda d: d['rejected_road_messages'] == str(expected_rejections))
     assert diag['rejected_road_messages'] == str(expected_rejections), diag
     assert diag['_message'] == 'running'
+    given_up_before = len(drive.warnings(GIVEN_UP))
 
     # A valid road, chunks in reverse order and the info first, still replaces road A.
     road_b = RoadProfile(0.0, 0.05, 0.002 * np.cos(np.arange(4001) * 0.05))
@@ -290,6 +292,11 @@ def test_hostile_road_messages_are_logged_once_and_ignored(drive):
     drive.advance(20)
     last = drive.points['front'][-1]
     assert last.point.z == pytest.approx(road_b.elevation(last.point.x), abs=1e-12)
+    # A node that reports roads given up incomplete (see the xfail test below) reports the one
+    # with the lost chunk, once, when road B completes; the defects above are not reported again.
+    given_up = drive.warnings(GIVEN_UP)
+    assert given_up_before == 0 and len(given_up) <= 1, given_up
+    assert all('2 of 3 chunk(s)' in w for w in given_up), given_up
 
 
 def test_flood_of_incomplete_roads_is_bounded():
@@ -364,6 +371,14 @@ def test_assembler_reports_an_announced_road_given_up_incomplete():
     assert asm.add_info(info(3 * 10 ** 9, 1, 300, x[0], x[-1])) is not None
     (reason,) = asm.pop_abandoned()
     assert '2.000000000' in reason and '2 of 3 chunk(s)' in reason, reason
+    assert asm.pop_abandoned() == []
+    # A road already reported (a bad chunk) is not reported again when given up.
+    asm.add_info(info(4 * 10 ** 9, 1, 300, x[0], x[-1]))
+    with pytest.raises(ValueError, match='not finite'):
+        asm.add_cloud(raw_cloud(xyz(x, np.full(300, np.nan)), 4 * 10 ** 9))
+    (new,) = profile_to_pointcloud2(x, 0.0, 0 * x, 'road', stamp(5 * 10 ** 9), 300)
+    asm.add_cloud(new)
+    assert asm.add_info(info(5 * 10 ** 9, 1, 300, x[0], x[-1])) is not None
     assert asm.pop_abandoned() == []
 
 

@@ -30,6 +30,7 @@ forward lifts the front for NEGATIVE angles, so ROS pitch = -theta (:func:`ros_p
 
 from __future__ import annotations
 
+import collections
 import math
 from dataclasses import dataclass, field
 from typing import Mapping, Optional, Sequence
@@ -353,10 +354,11 @@ class RoadAssembler:
     """Collect ``road/profile`` chunks and ``road/info`` into complete roads.
 
     ``add_cloud(msg)`` and ``add_info(msg)`` return the :class:`AssembledRoad` when that message
-    completes the newest road, else None; malformed messages raise ValueError (log and ignore:
-    the assembler state is unchanged).  Data of a stamp older than or equal to the last
-    completed road is ignored, and at most ``max_pending`` incomplete stamps are kept (oldest
-    dropped), so a late joiner that gets old history first still ends with the newest road.
+    completes the newest road, else None; malformed messages raise ValueError (log and ignore;
+    the assembler stays usable, a corrected resend of the same stamp still completes).  Data of
+    a stamp older than or equal to the last completed road is ignored, and at most
+    ``max_pending`` incomplete stamps are kept (oldest dropped), so a late joiner that gets old
+    history first still ends with the newest road.
 
     A road announced by its info whose chunks never all come raises nothing when its messages
     arrive: it is given up later, when a newer road completes or too many are pending, and
@@ -375,6 +377,9 @@ class RoadAssembler:
         self._chunks = {}  # stamp_ns -> {x_first: (frame_id, arrays)}
         self._infos = {}  # stamp_ns -> RoadInfo
         self._abandoned = []  # reasons incomplete roads were given up, until pop_abandoned()
+        # Stamps of roads already reported (a bad chunk, an inconsistent road): not reported a
+        # second time when what is left of them is given up incomplete.
+        self._failed = collections.deque(maxlen=64)
 
     def pop_abandoned(self) -> list:
         """Return (and forget) why incomplete roads were given up since the last call."""
@@ -384,12 +389,21 @@ class RoadAssembler:
     def _stale(self, key: int) -> bool:
         return self.latest is not None and key <= self.latest.stamp_ns
 
+    def _fail(self, key: int) -> None:
+        self._drop(key)
+        if key not in self._failed:
+            self._failed.append(key)
+
     def add_cloud(self, msg: PointCloud2) -> Optional[AssembledRoad]:
         """Add one chunk; return the road if it is now complete."""
         key = stamp_to_ns(msg.header.stamp)
         if self._stale(key):
             return None
-        arrays = pointcloud2_to_arrays(msg)
+        try:
+            arrays = pointcloud2_to_arrays(msg)
+        except ValueError:
+            self._fail(key)
+            raise
         pending = sum(a['x'].size for parts in self._chunks.values() for _, a in parts.values())
         if pending + arrays['x'].size > self.max_pending_points:
             # Make room by dropping older incomplete roads; refuse the chunk if that is not
@@ -400,6 +414,7 @@ class RoadAssembler:
                 pending -= sum(a['x'].size for _, a in self._chunks.get(k, {}).values())
                 self._drop(k, 'too many points of incomplete roads')
             if pending + arrays['x'].size > self.max_pending_points:
+                self._fail(key)
                 raise ValueError(f'chunk of {arrays["x"].size} points with stamp '
                                  f'{_stamp_text(msg.header.stamp)} would exceed '
                                  f'{self.max_pending_points} points of incomplete roads')
@@ -420,7 +435,7 @@ class RoadAssembler:
         # normal for a late joiner, whose transient_local history holds older roads' chunks
         # but only the newest info.
         info = self._infos.get(key)
-        if why is not None and info is not None:
+        if why is not None and info is not None and key not in self._failed:
             self._abandoned.append(
                 f'road with stamp {_stamp_text(info.stamp)} given up incomplete '
                 f'({len(self._chunks.get(key, {}))} of {info.chunks} chunk(s) came): {why}')
@@ -456,7 +471,7 @@ class RoadAssembler:
                     reason = (f'chunks span {float(x[0])!r} .. {float(x[-1])!r} m, info '
                               f'announced x_first {info.x_first!r} .. x_last {info.x_last!r} m')
         if reason is not None:
-            self._drop(key)
+            self._fail(key)
             raise ValueError(f'road with stamp {_stamp_text(info.stamp)} is inconsistent: '
                              f'{reason}')
         road = AssembledRoad(info=info, x=x,

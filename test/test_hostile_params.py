@@ -317,7 +317,8 @@ def test_road_profiles_are_finite_or_name_the_field(x0, dx, z):
     try:
         again = R.RoadProfile.from_samples(road.x, road.z)
     except ValueError as exc:
-        assert 'chainage' in str(exc)
+        # e.g. a spacing at the 1e-6 m floor recomputed from the samples a rounding below it
+        assert names_field(str(exc), ('chainage', 'dx')), str(exc)
     else:
         assert_finite_road(again)
 
@@ -704,10 +705,6 @@ def test_vehicle_node_rejects_invalid_changes_and_keeps_the_old_values_in_effect
     assert drive.odom[-1].twist.twist.linear.x == 15.0
 
 
-@pytest.mark.xfail(strict=True, reason='vehicle_node accepts use_sim_time changes at run time '
-                   '(README: not runtime); the scheduler then jumps to the wall clock and skips '
-                   '~1.8e12 steps. Fix in vehicle_node.py: reject the change in an on-set '
-                   'callback')
 def test_vehicle_node_rejects_switching_use_sim_time_at_run_time(make_node, ros_executor):
     from rclpy.parameter import Parameter
     from vload_ros.vehicle_node import VehicleNode

@@ -12,8 +12,7 @@ every load it published equals what the core's Stepper computes on road A alone:
 messages changed nothing.  ``rejected_road_messages`` in /diagnostics counts them.  Finally a
 valid road sent in reverse chunk order replaces road A (the assembler is not stuck).
 
-A road shorter than the wheelbase must be rejected by the node with a clear reason (xfail: the
-check belongs in vehicle_node.py, see the test).
+A road shorter than the wheelbase is rejected by the node with a clear reason.
 """
 import numpy as np
 import pytest
@@ -292,7 +291,7 @@ def test_hostile_road_messages_are_logged_once_and_ignored(drive):
     drive.advance(20)
     last = drive.points['front'][-1]
     assert last.point.z == pytest.approx(road_b.elevation(last.point.x), abs=1e-12)
-    # A node that reports roads given up incomplete (see the xfail test below) reports the one
+    # A node that reports roads given up incomplete (see the test below) reports the one
     # with the lost chunk, once, when road B completes; the defects above are not reported again.
     given_up = drive.warnings(GIVEN_UP)
     assert given_up_before == 0 and len(given_up) <= 1, given_up
@@ -321,9 +320,6 @@ def test_flood_of_incomplete_roads_is_bounded():
     assert asm.add_info(info(4 * 10 ** 9, 1, 100, 0.0, x[-1])) is not None
 
 
-@pytest.mark.xfail(strict=True, reason='vehicle_node accepts a road shorter than the wheelbase '
-                   '(fix in vehicle_node.py _on_road_part: reject road.length < wheelbase '
-                   '-wheel_offsets[-1] with a ValueError naming both lengths)')
 def test_road_shorter_than_the_wheelbase_is_rejected_with_the_reason(drive):
     road_a = iso8608('C', length=200.0, dx=0.05, seed=11)
     drive.source.publish(road_a, 10 ** 9)
@@ -382,9 +378,6 @@ def test_assembler_reports_an_announced_road_given_up_incomplete():
     assert asm.pop_abandoned() == []
 
 
-@pytest.mark.xfail(strict=True, reason='vehicle_node does not log roads given up incomplete '
-                   '(fix in vehicle_node.py _on_road_part: after each add(), log a warning and '
-                   'count rejected_road_messages for every RoadAssembler.pop_abandoned() reason)')
 def test_a_road_with_a_lost_chunk_is_logged_when_given_up(drive):
     drive.source.publish(RoadProfile(0.0, 0.1, np.zeros(2001)), 10 ** 9)
     drive.start()

@@ -20,6 +20,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped, PointStamped, WrenchStamped
 from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy._rclpy_pybind11 import RCLError
@@ -68,9 +69,24 @@ class VehicleNode(Node):
         self.track_y = values['track_y']
         dt_ns = round(self.dt * 1e9)
         sim_time = self.get_parameter('use_sim_time').value
+
+        def fixed_clock(params):
+            # The clock decides the scheduling (lockstep or real time) and the step origin:
+            # switching it at run time would jump the model by decades. rclpy's TimeSource
+            # switches the clock in its own on-set callback; a later-added one runs first.
+            for p in params:
+                if p.name == 'use_sim_time' and p.value != sim_time:
+                    return SetParametersResult(
+                        successful=False,
+                        reason='use_sim_time is read-only in vehicle_node (set it at start-up)')
+            return SetParametersResult(successful=True)
+        self.add_on_set_parameters_callback(fixed_clock)
         self._scheduler = StepScheduler(
             dt_ns, values['max_steps_per_tick'], round(values['max_lag'] * 1e9),
-            late_threshold=max(1, round(1.0 / (values['publish_rate'] * self.dt))),
+            # In lockstep a tick runs whatever the clock advanced: "late" only means something in
+            # real time.
+            late_threshold=(2 ** 62 if sim_time
+                            else max(1, round(1.0 / (values['publish_rate'] * self.dt)))),
             start_offset_ns=0 if sim_time else dt_ns // 2)
 
         load_qos = QoSProfile(depth=values['qos_depth'], reliability=ReliabilityPolicy.RELIABLE,
@@ -197,10 +213,18 @@ class VehicleNode(Node):
             if complete is None:
                 return
             road = RoadProfile.from_samples(complete.x, complete.z)
+            wheelbase = -float(self.model.wheel_offsets[-1])
+            if road.length < wheelbase:
+                raise ValueError(f'the road ({road.length:g} m) is shorter than the wheelbase '
+                                 f'({wheelbase:g} m)')
         except ValueError as exc:
             self._rejected_roads += 1
-            self.get_logger().warning(f'{topic} message ignored: {exc}')
+            self.get_logger().warning(f'road ignored ({topic} message): {exc}')
             return
+        finally:
+            for reason in self._assembler.pop_abandoned():
+                self._rejected_roads += 1
+                self.get_logger().warning(f'road ignored: {reason}')
         with self._lock:
             self._use_road(road)
 

@@ -26,13 +26,12 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'test'))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-try:
-    from _machine import machine_line  # noqa: E402
-except ImportError:  # pragma: no cover - written by the batch benchmark's author
-    def machine_line():
-        model = next((line.split(':', 1)[1].strip() for line in open('/proc/cpuinfo')
-                      if line.startswith('model name')), 'unknown CPU')
-        return f'machine: {model}, {os.cpu_count()} cores'
+from _machine import core_counts, cpu_model  # noqa: E402
+
+
+def machine_line():
+    total, usable = core_counts()
+    return f'machine: {cpu_model()}, {total} cores ({usable} usable), load {os.getloadavg()}'
 
 
 _lock = None

@@ -90,3 +90,18 @@ def test_bad_output_suffix(capsys, tmp_path):
     code, _, err = run(capsys, '--model', 'qcm', '--speed', '1', '--duration', '1', '--out',
                        str(tmp_path / 'a.txt'))
     assert code == 2 and '.csv or .npz' in err
+
+
+def test_bonded_tyres_option_is_the_linear_model(tmp_path, capsys):
+    road = 'bump:height=0.05,length=0.6,at=10'
+    common = ['--model', 'qcm', '--road', road, '--speed', '20', '--duration', '1.5',
+              '--start-x', '5']
+    out_u, out_b = tmp_path / 'u.npz', tmp_path / 'b.npz'
+    assert main(common + ['--out', str(out_u)]) == 0
+    assert main(common + ['--tyres', 'bonded', '--out', str(out_b)]) == 0
+    u, b = np.load(out_u), np.load(out_b)
+    static = build_model('qcm').static_loads[0]
+    assert b['Fdyn_wheel'].min() < -static          # bonded: the spring pulls
+    assert u['Fdyn_wheel'].min() >= -static - 1e-9  # unilateral: the wheel flies
+    assert (u['contact_wheel'] == 0).any() and (b['contact_wheel'] == 0).any()
+    assert np.all(u['F_wheel'] >= 0) and np.all(b['F_wheel'] >= 0)

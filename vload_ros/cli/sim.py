@@ -4,7 +4,8 @@ Usage::
 
     vload-sim --model {static,1dof,qcm,hcm2,hcm4} [--vehicle PRESET|FILE.yaml]
               [--set NAME=VALUE ...] [--road SPEC] --speed M_PER_S --duration S [--dt S]
-              [--start-x M] [--out FILE.csv|FILE.npz] [--plot FILE.png] [--quiet]
+              [--start-x M] [--tyres unilateral|bonded] [--out FILE.csv|FILE.npz]
+              [--plot FILE.png] [--quiet]
 
 Every failure is one line on stderr and a non-zero exit; an output file is written to a temporary
 name and renamed only when complete, so a failed run leaves no partial file.
@@ -93,6 +94,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help='integration and output step, s (default 0.001)')
     p.add_argument('--start-x', default=0.0, type=_float('--start-x', 'm', -1e9, 1e9),
                    help='chainage of the front (or only) tyre at t = 0, m (default 0)')
+    p.add_argument('--tyres', default='unilateral', choices=('unilateral', 'bonded'),
+                   help='unilateral (default): a tyre leaves the road when its force would turn '
+                        'negative; bonded: the linear model of the paper (a force <= 0 is only '
+                        'flagged)')
     p.add_argument('--out', default=None, help='write the histories to FILE.csv or FILE.npz')
     p.add_argument('--plot', default=None, help='plot forces and body states to FILE.png')
     p.add_argument('--quiet', action='store_true', help='no progress bar')
@@ -149,7 +154,8 @@ def _run(args: argparse.Namespace) -> int:
     params = vehicle_params(args.model, args.vehicle, dict(args.overrides))
     model = build_model(args.model, params)
     road = parse_road_spec(args.road, speed=args.speed)
-    chunks = simulate_chunks(model, road, args.speed, args.duration, args.dt, args.start_x)
+    chunks = simulate_chunks(model, road, args.speed, args.duration, args.dt, args.start_x,
+                             unilateral=args.tyres == 'unilateral')
     stats = _Summary(model)
     keep = []
     progress = _Progress(n_total, enabled=not args.quiet)

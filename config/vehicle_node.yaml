@@ -22,6 +22,8 @@
     # lag behind the clock beyond which steps are skipped [s] (read-only)
     max_lag: 1.0
     # at the end of the road: stop, or wrap to its start; one of stop, wrap
+    # unilateral: a tyre leaves the road when its force would turn negative; bonded: the linear model (a force <= 0 only flagged) (read-only); one of unilateral, bonded
+    tyres: 'unilateral'
     # (wrap here: make run keeps driving; ISO 8608 roads are periodic, so the lap is seamless)
     end_of_road: 'wrap'
     # history depth of the reliable load topics [-] (read-only)

@@ -67,6 +67,7 @@ class VehicleNode(Node):
         self.dt = values['dt']
         self.start_x = values['start_x']
         self.track_y = values['track_y']
+        self.unilateral = values['tyres'] == 'unilateral'
         dt_ns = round(self.dt * 1e9)
         sim_time = self.get_parameter('use_sim_time').value
 
@@ -240,7 +241,7 @@ class VehicleNode(Node):
         self._road = road
         if first:
             self._stepper = Stepper(self.model, self._driven_road(), self._runtime.speed, self.dt,
-                                    self.start_x)
+                                    self.start_x, unilateral=self.unilateral)
             self._out = self._stepper.outputs()
             self._scheduler.restart()
         else:

@@ -32,6 +32,9 @@ NODE_SPECS = (
               '-', (1, 100000), read_only=True),
     ParamSpec('max_lag', 1.0, 'lag behind the clock beyond which steps are skipped', 's',
               (0.001, 3600.0), read_only=True),
+    ParamSpec('tyres', 'unilateral', 'unilateral: a tyre leaves the road when its force would '
+              'turn negative; bonded: the linear model (a force <= 0 only flagged)', '',
+              read_only=True, choices=('unilateral', 'bonded')),
     ParamSpec('end_of_road', 'stop', 'at the end of the road: stop, or wrap to its start', '',
               choices=('stop', 'wrap')),
     ParamSpec('qos_depth', 1000, 'history depth of the reliable load topics', '-', (1, 100000),

@@ -173,7 +173,10 @@ class VehicleNode(Node):
             deadline += period
             delay = deadline - time.monotonic()
             if delay > 0.0:
-                if self._stop.wait(delay):
+                # time.sleep (clock_nanosleep) wakes more punctually than Event.wait's timed lock;
+                # the stop flag is seen within one period.
+                time.sleep(delay)
+                if self._stop.is_set():
                     break
             elif delay < -1.0:
                 # Suspended or starved for over a second: resume the cadence from now (the

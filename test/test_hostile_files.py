@@ -12,7 +12,6 @@ import errno
 import io
 import os
 import json
-import signal
 import subprocess
 import sys
 
@@ -23,25 +22,13 @@ from vload_ros.cli import road as road_cli
 from vload_ros.cli import sim as sim_cli
 from vload_ros.core import road as R
 
+from _limits import time_limit
+
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 GOOD_CSV = 'chainage_m,elevation_m\n' + ''.join(f'{0.1 * k:.1f},{0.002 * (k % 5)}\n'
                                                 for k in range(300))
 GOOD_YAML = ('mycar:\n  model: qcm\n  source: test\n  params: {m_s: 250, c_s: 1000, k_s: 16000, '
              'm_u: 40, c_u: 0, k_u: 150000}\n')
-
-
-@contextlib.contextmanager
-def time_limit(seconds):
-    """Fail instead of hanging if the block blocks (a FIFO, a device) for ``seconds``."""
-    def expire(signum, frame):
-        raise TimeoutError(f'blocked for more than {seconds} s')
-    old = signal.signal(signal.SIGALRM, expire)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
 
 
 def run(main, *argv):

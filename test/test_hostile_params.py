@@ -18,7 +18,6 @@ import io
 import math
 import os
 import re
-import signal
 import warnings
 
 import numpy as np
@@ -32,6 +31,8 @@ from vload_ros.core.models import build_model
 from vload_ros.core.roadspec import parse_road_spec
 from vload_ros.core.simulate import Stepper
 from vload_ros.core.vehicles import PARAMS_CLASS, make_params, vehicle_params
+
+from _limits import time_limit
 
 SETTINGS = settings(max_examples=60, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow])
@@ -69,20 +70,6 @@ def no_arithmetic_warnings():
                                                 divide='raise', under='ignore'):
         warnings.simplefilter('error', RuntimeWarning)
         yield
-
-
-@contextlib.contextmanager
-def time_limit(seconds):
-    """Fail (instead of hanging the session) if the block runs longer than ``seconds``."""
-    def expire(signum, frame):
-        raise TimeoutError(f'took more than {seconds} s')
-    old = signal.signal(signal.SIGALRM, expire)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
 
 
 def names_field(message, names):

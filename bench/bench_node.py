@@ -89,6 +89,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--seconds', type=float, default=60.0)
     ap.add_argument('--lockstep-steps', type=int, default=20000)
+    ap.add_argument('--tick-cpu', type=int, default=-1,
+                    help="vehicle_node's tick_cpu for the real-time run (-1: not pinned)")
     args = ap.parse_args()
     # Our own DDS graph: loopback only, and a domain id no other run on this machine uses now
     # (env.sh's per-user default would be shared with the user's other shells).
@@ -128,7 +130,8 @@ def main():
         # ---- real time
         veh = start(os.path.join(exe, 'vehicle_node'),
                     ['-r', '__ns:=/rt', '-r', 'road/profile:=/road/profile',
-                     '-r', 'road/info:=/road/info', *common], env, log)
+                     '-r', 'road/info:=/road/info', '-p', f'tick_cpu:={args.tick_cpu}', *common],
+                    env, log)
         t_end = time.monotonic() + 30
         while counts['front'] == 0 and time.monotonic() < t_end:
             rclpy.spin_once(node, timeout_sec=0.1)
@@ -153,7 +156,8 @@ def main():
         wall_diag = len(mine) - 1
         late = int(last['late_ticks']) - int(first['late_ticks'])
         rtf_values = [float(d['real_time_factor']) for d in mine[1:]]
-        print(f'real time, hcm4, dt 1 ms, 1 kHz, every topic (footprint on), {w1 - w0:.1f} s:')
+        print(f'real time, hcm4, dt 1 ms, 1 kHz, every topic (footprint on), tick_cpu '
+              f'{args.tick_cpu}, {w1 - w0:.1f} s:')
         print(f'  real-time factor (steps x dt / wall, over the window): '
               f'{steps * 1e-3 / wall_diag:.5f}  (per-second min {min(rtf_values):.4f})')
         print(f'  late ticks: {late} of {steps} steps = {100.0 * late / max(steps, 1):.3f} %')

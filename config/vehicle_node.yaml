@@ -17,6 +17,8 @@
     dt: 0.001
     # timer rate; loads are published for every step, body topics once per tick [Hz] (read-only)
     publish_rate: 1000.0
+    # CPU core the real-time tick thread is pinned to (-1: not pinned); a pinned thread wakes with warmer caches [-] (read-only)
+    tick_cpu: -1
     # most steps integrated in one tick (catch-up bound) [-] (read-only)
     max_steps_per_tick: 200
     # lag behind the clock beyond which steps are skipped [s] (read-only)

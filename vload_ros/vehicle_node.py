@@ -12,6 +12,7 @@ A timer on the node clock advances the model from its last simulated time to now
 """
 from __future__ import annotations
 
+import os
 import sys
 import threading
 import time
@@ -149,7 +150,8 @@ class VehicleNode(Node):
             # Real time: a dedicated thread ticks at publish_rate. An rclpy timer at 1 kHz costs
             # ~0.2 ms of executor overhead per tick on a small machine (18 % of a core for an empty
             # callback), more than the simulation and the publishing together.
-            self._ticker = threading.Thread(target=self._run_ticker, args=(period,),
+            self._ticker = threading.Thread(target=self._run_ticker,
+                                            args=(period, values['tick_cpu']),
                                             name='vehicle_node_ticks', daemon=True)
         self.create_timer(1.0, self._publish_diagnostics, clock=rclpy.clock.Clock(
             clock_type=rclpy.clock.ClockType.STEADY_TIME))
@@ -167,7 +169,12 @@ class VehicleNode(Node):
             self._ticker.join(timeout=2.0)
         super().destroy_node()
 
-    def _run_ticker(self, period: float) -> None:
+    def _run_ticker(self, period: float, cpu: int) -> None:
+        if cpu >= 0:
+            try:
+                os.sched_setaffinity(0, {cpu})     # 0: this thread (Linux)
+            except (OSError, AttributeError) as exc:
+                self.get_logger().warning(f'tick_cpu {cpu} not applied: {exc}')
         deadline = time.monotonic()
         while not self._stop.is_set():
             deadline += period

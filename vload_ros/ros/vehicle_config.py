@@ -28,6 +28,8 @@ NODE_SPECS = (
     ParamSpec('dt', 0.001, 'integration step (fixed)', 's', (1.0e-5, 0.1), read_only=True),
     ParamSpec('publish_rate', 1000.0, 'timer rate; loads are published for every step, body '
               'topics once per tick', 'Hz', (1.0, 10000.0), read_only=True),
+    ParamSpec('tick_cpu', -1, 'CPU core the real-time tick thread is pinned to (-1: not pinned); '
+              'a pinned thread wakes with warmer caches', '-', (-1, 1023), read_only=True),
     ParamSpec('max_steps_per_tick', 200, 'most steps integrated in one tick (catch-up bound)',
               '-', (1, 100000), read_only=True),
     ParamSpec('max_lag', 1.0, 'lag behind the clock beyond which steps are skipped', 's',

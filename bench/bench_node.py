@@ -34,28 +34,13 @@ def machine_line():
     return f'machine: {cpu_model()}, {total} cores ({usable} usable), load {os.getloadavg()}'
 
 
-_lock = None
-
-
 def lock_free_domain():
-    """A domain id in 1..101 that no test session or benchmark holds (same locks as conftest)."""
-    global _lock
-    import fcntl
-    import tempfile
-    shared = 1 + os.getuid() % 100      # env.sh's per-user default, used by unlocked shells
-    for k in range(101):
-        domain = 1 + (os.getpid() + k) % 101
-        if domain == shared:
-            continue
-        f = open(os.path.join(tempfile.gettempdir(), f'vload_ros-dds-domain-{domain}.lock'), 'a')
-        try:
-            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            f.close()
-            continue
-        _lock = f
-        return domain
-    sys.exit('no free ROS_DOMAIN_ID in 1..101')
+    """A DDS domain id no test session, benchmark or env.sh shell uses now (locked till exit)."""
+    from ros_helpers import lock_domain
+    domain = lock_domain(1 + os.getpid() % 101, skip={1 + os.getuid() % 100})
+    if domain is None:
+        sys.exit('no free ROS_DOMAIN_ID in 1..101')
+    return domain
 
 
 def cpu_seconds(pid):

@@ -13,10 +13,8 @@ context is initialised and child processes inherit ``os.environ``:
   the wheels never set it and the ament index would miss the message packages;
 - the repository root goes first on ``sys.path`` so ``vload_ros`` is the source tree under test.
 """
-import fcntl
 import os
 import sys
-import tempfile
 
 TEST_DIR = os.path.dirname(os.path.abspath(__file__))
 REPO_ROOT = os.path.dirname(TEST_DIR)
@@ -25,26 +23,7 @@ if sys.path[:1] != [REPO_ROOT]:
 if TEST_DIR not in sys.path:
     sys.path.insert(1, TEST_DIR)
 
-DOMAIN_MIN, DOMAIN_MAX = 1, 101  # ids whose RTPS ports never collide with ephemeral ports
-_domain_lock = None  # open file holding the flock for the whole session
-
-
-def _lock_domain(preferred):
-    """Lock and return the first free domain id in 1..101 starting at ``preferred``."""
-    global _domain_lock
-    span = DOMAIN_MAX - DOMAIN_MIN + 1
-    for k in range(span):
-        domain = DOMAIN_MIN + (preferred - DOMAIN_MIN + k) % span
-        path = os.path.join(tempfile.gettempdir(), 'vload_ros-dds-domain-{}.lock'.format(domain))
-        f = open(path, 'a')
-        try:
-            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            f.close()
-            continue
-        _domain_lock = f
-        return domain
-    return preferred  # all ids held: share rather than fail (still local-only)
+from ros_helpers import DOMAIN_MAX, DOMAIN_MIN, lock_domain  # noqa: E402
 
 
 def _confine_dds():
@@ -57,7 +36,8 @@ def _confine_dds():
         wanted = 0
     if not DOMAIN_MIN <= wanted <= DOMAIN_MAX:
         wanted = DOMAIN_MIN + os.getpid() % (DOMAIN_MAX - DOMAIN_MIN + 1)
-    os.environ['ROS_DOMAIN_ID'] = str(_lock_domain(wanted))
+    # All ids held: share rather than fail (still local-only).
+    os.environ['ROS_DOMAIN_ID'] = str(lock_domain(wanted) or wanted)
 
 
 def _fix_ament_prefix_path():

@@ -22,6 +22,36 @@ import pytest
 REQUIRE_ROS = os.environ.get('VLOAD_REQUIRE_ROS') == '1'
 
 
+#: DDS domain ids whose RTPS ports never collide with the ephemeral port range.
+DOMAIN_MIN, DOMAIN_MAX = 1, 101
+_domain_locks = []  # open files holding the flocks for the life of this process
+
+
+def lock_domain(preferred, skip=()):
+    """Lock and return the first free domain id in 1..101 from ``preferred`` (None if none).
+
+    The lock (``flock`` on ``$TMPDIR/vload_ros-dds-domain-<id>.lock``, held until the process
+    exits) is shared by test sessions, benchmarks and the soak, so concurrent runs never share a
+    DDS graph. ``skip``: ids not to take (e.g. env.sh's per-user default, used unlocked).
+    """
+    import fcntl
+    import tempfile
+    span = DOMAIN_MAX - DOMAIN_MIN + 1
+    for k in range(span):
+        domain = DOMAIN_MIN + (preferred - DOMAIN_MIN + k) % span
+        if domain in skip:
+            continue
+        f = open(os.path.join(tempfile.gettempdir(), f'vload_ros-dds-domain-{domain}.lock'), 'a')
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        _domain_locks.append(f)
+        return domain
+    return None
+
+
 def ros_unavailable(reason):
     """Skip (or, under ``VLOAD_REQUIRE_ROS=1``, fail) because a ROS piece is genuinely missing."""
     if REQUIRE_ROS:

@@ -11,11 +11,11 @@ import sys
 
 import rclpy
 from geometry_msgs.msg import WrenchStamped
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from .core.stats import TABLE_HEADER, RunningLoadStats, format_row
+from .ros.node_main import run_node
 from .ros.parameters import ParamSpec, declare_all
 
 MONITOR_SPECS = (
@@ -74,19 +74,8 @@ class LoadMonitor(Node):
 
 
 def main(args=None) -> int:
-    """Entry point of ``ros2 run vload_ros load_monitor``."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = LoadMonitor()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    """Entry point of ``ros2 run vload_ros load_monitor``; returns the exit code."""
+    return run_node(LoadMonitor, 'load_monitor', args)
 
 
 if __name__ == '__main__':

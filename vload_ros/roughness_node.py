@@ -21,9 +21,6 @@ from dataclasses import dataclass
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy_impl
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
@@ -32,9 +29,8 @@ from vload_ros.core import iri as core_iri
 from vload_ros.core import road as core_road
 from vload_ros.ros.conversions import (profile_to_pointcloud2, road_info_msg, stamp_to_msg,
                                        stamp_to_ns)
+from vload_ros.ros.node_main import run_node
 from vload_ros.ros.parameters import ParameterBinding, ParamSpec, ParamTable
-
-RCLError = _rclpy_impl.RCLError
 
 __all__ = ['RoughnessNode', 'PARAMS', 'RoughnessConfig', 'RoadBuild', 'build_road',
            'build_from_values', 'ROAD_TYPES', 'PROFILE_TOPIC', 'INFO_TOPIC', 'main']
@@ -238,29 +234,9 @@ class RoughnessNode(Node):
                                f'{stamp.nanosec:09d}')
 
 
-def main(args=None):
-    """Run the node until Ctrl-C / shutdown (``ros2 run vload_ros roughness_node``)."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = RoughnessNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RCLError:
-        # SIGINT shuts the context down; if its KeyboardInterrupt landed in a __del__ (swallowed
-        # there), the executor fails on the dead context instead: that is still a clean stop.
-        if rclpy.ok():
-            raise
-    except (ValueError, ParameterException) as exc:
-        # Invalid start-up parameters: one clear line, non-zero exit, no traceback.
-        rclpy.logging.get_logger('roughness_node').fatal(f'invalid parameters: {exc}')
-        return 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+def main(args=None) -> int:
+    """Entry point of ``ros2 run vload_ros roughness_node``; returns the exit code."""
+    return run_node(RoughnessNode, 'roughness_node', args)
 
 
 if __name__ == '__main__':

@@ -23,9 +23,6 @@ from geometry_msgs.msg import AccelStamped, PointStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.event_handler import PublisherEventCallbacks
-from rclpy.exceptions import InvalidParameterValueException
-from rclpy._rclpy_pybind11 import RCLError
-from rclpy.executors import ExternalShutdownException
 from rclpy.clock import JumpThreshold
 from rclpy.duration import Duration
 from rclpy.node import Node
@@ -39,6 +36,7 @@ from .core.road import RoadProfile
 from .core.simulate import Stepper
 from .core.vehicles import vehicle_params
 from .ros.conversions import RoadAssembler
+from .ros.node_main import run_node
 from .ros.parameters import ParameterBinding, ParamTable, declare_all
 from .ros.vehicle_config import (NODE_SPECS, STRUCTURE_SPECS, build_footprint, build_runtime,
                                  vehicle_overrides, vehicle_specs)
@@ -423,29 +421,7 @@ class VehicleNode(Node):
 
 def main(args=None) -> int:
     """Entry point of ``ros2 run vload_ros vehicle_node``; returns the exit code."""
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = VehicleNode()
-        # rclpy's experimental EventsExecutor would cost less CPU, but in Jazzy (rclpy 7.1) its
-        # 1 kHz timer fired about once a second here: the classic executor it is.
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ValueError, InvalidParameterValueException) as exc:
-        # Invalid start-up parameters: one clear line instead of a traceback.
-        rclpy.logging.get_logger('vehicle_node').fatal(f'cannot start: {exc}')
-        code = 1
-    except RCLError:
-        # SIGINT can surface as an invalid context when its KeyboardInterrupt was swallowed.
-        if rclpy.ok():
-            raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run_node(VehicleNode, 'vehicle_node', args)
 
 
 if __name__ == '__main__':

@@ -60,6 +60,24 @@ def start(exe, args, env, log):
     return proc
 
 
+def thread_cpu_seconds(pid):
+    """{thread name: utime + stime (s)} of every thread of a process (same names summed)."""
+    out = {}
+    for tid in os.listdir(f'/proc/{pid}/task'):
+        try:
+            with open(f'/proc/{pid}/task/{tid}/comm') as f:
+                name = f.read().strip()
+            with open(f'/proc/{pid}/task/{tid}/stat') as f:
+                fields = f.read().rsplit(')', 1)[1].split()
+        except OSError:
+            continue
+        # FastDDS names its threads by role and port (dds.udp.7412): group them by role.
+        name = '.'.join(p for p in name.split('.') if not p.isdigit())
+        out[name] = out.get(name, 0.0) + (int(fields[11]) + int(fields[12])) / os.sysconf(
+            'SC_CLK_TCK')
+    return out
+
+
 def stop(proc):
     if proc.poll() is None:
         os.killpg(proc.pid, signal.SIGINT)
@@ -76,6 +94,10 @@ def main():
     ap.add_argument('--lockstep-steps', type=int, default=20000)
     ap.add_argument('--tick-cpu', type=int, default=-1,
                     help="vehicle_node's tick_cpu for the real-time run (-1: not pinned)")
+    ap.add_argument('--tick-priority', type=int, default=0,
+                    help="vehicle_node's tick_priority (SCHED_FIFO; 0: normal scheduling)")
+    ap.add_argument('--cpu-dma-latency', type=int, default=-1,
+                    help="vehicle_node's cpu_dma_latency, us (-1: system default)")
     args = ap.parse_args()
     # Our own DDS graph: loopback only, and a domain id no other run on this machine uses now
     # (env.sh's per-user default would be shared with the user's other shells).
@@ -115,7 +137,9 @@ def main():
         # ---- real time
         veh = start(os.path.join(exe, 'vehicle_node'),
                     ['-r', '__ns:=/rt', '-r', 'road/profile:=/road/profile',
-                     '-r', 'road/info:=/road/info', '-p', f'tick_cpu:={args.tick_cpu}', *common],
+                     '-r', 'road/info:=/road/info', '-p', f'tick_cpu:={args.tick_cpu}',
+                     '-p', f'tick_priority:={args.tick_priority}',
+                     '-p', f'cpu_dma_latency:={args.cpu_dma_latency}', *common],
                     env, log)
         t_end = time.monotonic() + 30
         while counts['front'] == 0 and time.monotonic() < t_end:
@@ -127,10 +151,12 @@ def main():
             rclpy.spin_once(node, timeout_sec=0.05)
         diags.clear()
         c0, w0, n0 = cpu_seconds(veh.pid), time.monotonic(), counts['front']
+        threads0 = thread_cpu_seconds(veh.pid)
         t_end = w0 + args.seconds
         while time.monotonic() < t_end:
             rclpy.spin_once(node, timeout_sec=0.05)
         c1, w1, n1 = cpu_seconds(veh.pid), time.monotonic(), counts['front']
+        threads1 = thread_cpu_seconds(veh.pid)
         mine = [dict((kv.key, kv.value) for kv in s.values)
                 for d in diags for s in d.status if s.name.startswith('/rt/')]
         stop(veh)
@@ -142,13 +168,22 @@ def main():
         late = int(last['late_ticks']) - int(first['late_ticks'])
         rtf_values = [float(d['real_time_factor']) for d in mine[1:]]
         print(f'real time, hcm4, dt 1 ms, 1 kHz, every topic (footprint on), tick_cpu '
-              f'{args.tick_cpu}, {w1 - w0:.1f} s:')
+              f'{args.tick_cpu}, tick_priority {args.tick_priority}, cpu_dma_latency '
+              f'{args.cpu_dma_latency}, {w1 - w0:.1f} s:')
         print(f'  real-time factor (steps x dt / wall, over the window): '
               f'{steps * 1e-3 / wall_diag:.5f}  (per-second min {min(rtf_values):.4f})')
         print(f'  late ticks: {late} of {steps} steps = {100.0 * late / max(steps, 1):.3f} %')
         print(f'  CPU of vehicle_node (own process time, /proc): '
               f'{100.0 * (c1 - c0) / (w1 - w0):.1f} % of one core; node-reported mean '
               f'{sum(float(d["cpu_percent_of_one_core"]) for d in mine[1:]) / (len(mine) - 1):.1f} %')
+        per_thread = sorted(((threads1.get(k, 0.0) - threads0.get(k, 0.0), k) for k in threads1),
+                            reverse=True)
+        print('  CPU by thread (% of one core): ' + ', '.join(
+            f'{name} {100.0 * sec / (w1 - w0):.1f}' for sec, name in per_thread if sec > 0))
+        for q in ('p50', 'p99', 'max'):
+            vals = [float(d[f'tick_wake_latency_us_{q}']) for d in mine[1:]]
+            print(f'  tick wake-up latency {q} per second, us: median {sorted(vals)[len(vals) // 2]:.1f}, '
+                  f'worst {max(vals):.1f}')
         print(f'  wrenches received here: {(n1 - n0) / (w1 - w0):.1f} /s per tyre')
         for key in ('integration', 'messages', 'publishing'):
             vals = [float(d[f'cost_{key}_us_per_step']) for d in mine[1:]]

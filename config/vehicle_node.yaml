@@ -15,10 +15,14 @@
     track_y: 0.0
     # integration step (fixed) [s] (read-only)
     dt: 0.001
-    # timer rate; loads are published for every step, body topics once per tick [Hz] (read-only)
+    # tick rate, rounded to a whole number of steps per tick; loads are published for every step, body topics once per tick [Hz] (read-only)
     publish_rate: 1000.0
     # CPU core the real-time tick thread is pinned to (-1: not pinned); a pinned thread wakes with warmer caches [-] (read-only)
     tick_cpu: -1
+    # real-time tick thread: SCHED_FIFO priority 1..99 (needs CAP_SYS_NICE or an rtprio limit; 0: normal scheduling) [-] (read-only)
+    tick_priority: 0
+    # real time: hold a PM QoS request of this wake-up latency on /dev/cpu_dma_latency while the node runs (keeps every core out of deep idle states; needs write access; -1: leave the system alone) [us] (read-only)
+    cpu_dma_latency: -1
     # most steps integrated in one tick (catch-up bound) [-] (read-only)
     max_steps_per_tick: 200
     # lag behind the clock beyond which steps are skipped [s] (read-only)

@@ -215,9 +215,50 @@ def test_diagnostics_report(make_node, ros_executor, road):
     assert spin_until(ros_executor, lambda: any(
         kv.key == 'steps' and int(kv.value) > 0 for d in diags.msgs for s in d.status
         for kv in s.values), timeout_s=10)
-    keys = {kv.key for kv in diags.msgs[-1].status[0].values}
+    values = {kv.key: kv.value for kv in diags.msgs[-1].status[0].values}
     assert {'real_time_factor', 'step_rate_hz', 'late_ticks', 'lift_off_events',
-            'road_left_m'} <= keys
+            'road_left_m', 'cpu_percent_of_one_core', 'cost_publishing_us_per_step'} <= set(values)
+    # Real time: the ticks' wake-up latency, ordered percentiles, non-negative.
+    lat = [float(values[f'tick_wake_latency_us_{q}']) for q in ('p50', 'p99', 'max')]
+    assert 0.0 <= lat[0] <= lat[1] <= lat[2]
+
+
+def test_real_time_ticks_on_the_step_grid(make_node, ros_executor, road):
+    # publish_rate 250 Hz at dt = 1 ms: a tick every 4 steps. Every step's load is published
+    # exactly once, stamped on the grid; the body topics come once per tick, so their stamps
+    # advance by whole ticks (4 ms each, more only after a late tick).
+    helper = make_node('test_helper')
+    source = RoadSource(helper)
+    wrenches = Recorder(helper, WrenchStamped, 'contact/wheel/wrench')
+    joints = Recorder(helper, JointState, 'body/joint_states')
+    node = vehicle(make_node, ('model', 'qcm'), ('publish_rate', 250.0))
+    source.publish(road, 1)
+    assert spin_until(ros_executor, lambda: len(joints.msgs) > 100, timeout_s=20)
+    stamps = np.array([stamp_ns(m) for m in wrenches.msgs])
+    steps = np.diff(stamps)
+    assert set(steps.tolist()) == {MS}, set(steps.tolist())
+    ticks = np.diff([stamp_ns(m) for m in joints.msgs])
+    assert np.all(ticks % (4 * MS) == 0) and np.all(ticks > 0)
+    assert np.count_nonzero(ticks == 4 * MS) > 0.8 * ticks.size
+    # The next tick is aimed just after the last step of the next period is due.
+    with node._lock:     # no tick in between
+        sim = node._scheduler.sim_time_ns
+        assert node._next_tick_ns(4 * MS, sim) == sim + 4 * MS + 20_000
+
+
+def test_cpu_dma_latency_unavailable_is_a_warning(monkeypatch):
+    from vload_ros import vehicle_node
+
+    def refuse(path, flags):
+        raise PermissionError(13, 'Permission denied', path)
+    warnings = []
+
+    class Logger:
+        def warning(self, text):
+            warnings.append(text)
+    monkeypatch.setattr(vehicle_node.os, 'open', refuse)
+    assert vehicle_node.hold_cpu_dma_latency(0, Logger()) is None
+    assert len(warnings) == 1 and 'cpu_dma_latency 0 us not applied' in warnings[0]
 
 
 def test_end_of_road_wrap_continues_and_stop_stops(make_node, ros_executor):

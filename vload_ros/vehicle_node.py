@@ -12,6 +12,7 @@ A timer on the node clock advances the model from its last simulated time to now
 """
 from __future__ import annotations
 
+import ctypes
 import os
 import sys
 import threading
@@ -47,6 +48,37 @@ ROAD_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                       history=HistoryPolicy.KEEP_LAST)
 BODY_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
+#: A real-time tick is aimed this long after the step boundary it serves (sleep never returns
+#: early, but the clock read after it may lag the one the delay was computed from by a little).
+TICK_MARGIN_NS = 20_000
+
+
+def name_os_thread(name: str) -> None:
+    """Give the calling thread an OS-level name (Linux prctl PR_SET_NAME; elsewhere nothing)."""
+    try:
+        ctypes.CDLL(None).prctl(15, name.encode()[:15], 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
+
+
+def hold_cpu_dma_latency(latency_us: int, logger):
+    """Open /dev/cpu_dma_latency and request ``latency_us``; the fd holds it (None on failure).
+
+    The kernel's PM QoS keeps every core out of idle states slower to leave than this while the
+    file is open: wake-ups come faster and find warmer caches, at the price of more power.
+    """
+    try:
+        fd = os.open('/dev/cpu_dma_latency', os.O_WRONLY)
+    except OSError as exc:
+        logger.warning(f'cpu_dma_latency {latency_us} us not applied: {exc}')
+        return None
+    try:
+        os.write(fd, int(latency_us).to_bytes(4, sys.byteorder, signed=True))
+    except OSError as exc:
+        os.close(fd)
+        logger.warning(f'cpu_dma_latency {latency_us} us not applied: {exc}')
+        return None
+    return fd
 
 
 class VehicleNode(Node):
@@ -81,13 +113,19 @@ class VehicleNode(Node):
                         reason='use_sim_time is read-only in vehicle_node (set it at start-up)')
             return SetParametersResult(successful=True)
         self.add_on_set_parameters_callback(fixed_clock)
+        # Real time: a tick every whole number of steps, just after the last of them is due (a
+        # tick's work never waits for its own deadline); lockstep: whatever /clock advanced.
+        self._steps_per_tick = max(1, round(1.0 / (values['publish_rate'] * self.dt)))
         self._scheduler = StepScheduler(
             dt_ns, values['max_steps_per_tick'], round(values['max_lag'] * 1e9),
-            # In lockstep a tick runs whatever the clock advanced: "late" only means something in
-            # real time.
-            late_threshold=(2 ** 62 if sim_time
-                            else max(1, round(1.0 / (values['publish_rate'] * self.dt)))),
-            start_offset_ns=0 if sim_time else dt_ns // 2)
+            # "Late" (a missed tick period: a tick that found more than its steps due) only means
+            # something in real time.
+            late_threshold=2 ** 62 if sim_time else self._steps_per_tick)
+        # Wake-up latencies of the real-time ticks since the last diagnostics, ns.
+        self._wake_latencies: list[int] = []
+        self._pm_qos = None
+        if not sim_time and values['cpu_dma_latency'] >= 0:
+            self._pm_qos = hold_cpu_dma_latency(values['cpu_dma_latency'], self.get_logger())
 
         load_qos = QoSProfile(depth=values['qos_depth'], reliability=ReliabilityPolicy.RELIABLE,
                               history=HistoryPolicy.KEEP_LAST)
@@ -148,9 +186,10 @@ class VehicleNode(Node):
             # Real time: a dedicated thread ticks at publish_rate. An rclpy timer at 1 kHz costs
             # ~0.2 ms of executor overhead per tick on a small machine (18 % of a core for an empty
             # callback), more than the simulation and the publishing together.
-            self._ticker = threading.Thread(target=self._run_ticker,
-                                            args=(period, values['tick_cpu']),
-                                            name='vehicle_node_ticks', daemon=True)
+            self._ticker = threading.Thread(
+                target=self._run_ticker,
+                args=(values['tick_cpu'], values['tick_priority']),
+                name='vehicle_node_ticks', daemon=True)
         self.create_timer(1.0, self._publish_diagnostics, clock=rclpy.clock.Clock(
             clock_type=rclpy.clock.ClockType.STEADY_TIME))
         self.get_logger().info(
@@ -161,39 +200,56 @@ class VehicleNode(Node):
             self._ticker.start()
 
     def destroy_node(self) -> None:
-        """Stop the tick thread, then destroy the node."""
+        """Stop the tick thread, release the PM QoS request, then destroy the node."""
         self._stop.set()
         if self._ticker is not None and self._ticker.is_alive():
             self._ticker.join(timeout=2.0)
+        if self._pm_qos is not None:
+            os.close(self._pm_qos)
+            self._pm_qos = None
         super().destroy_node()
 
-    def _run_ticker(self, period: float, cpu: int) -> None:
+    def _run_ticker(self, cpu: int, priority: int) -> None:
+        name_os_thread('vload_ticks')     # so that top -H and /proc tell it from DDS threads
         if cpu >= 0:
             try:
                 os.sched_setaffinity(0, {cpu})     # 0: this thread (Linux)
             except (OSError, AttributeError) as exc:
                 self.get_logger().warning(f'tick_cpu {cpu} not applied: {exc}')
-        deadline = time.monotonic()
+        if priority > 0:
+            try:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            except (OSError, AttributeError) as exc:
+                self.get_logger().warning(f'tick_priority {priority} (SCHED_FIFO) not applied: '
+                                          f'{exc}')
+        # Real time means ROS time without /clock, i.e. the system clock (CLOCK_REALTIME, as
+        # rcl reads it). Each tick is aimed at the step grid itself rather than at a separate
+        # cadence, so ticks and step boundaries never drift apart.
+        now = time.time_ns
+        period_ns = self._steps_per_tick * self._scheduler.dt_ns
         while not self._stop.is_set():
-            deadline += period
-            delay = deadline - time.monotonic()
-            if delay > 0.0:
+            target = self._next_tick_ns(period_ns, now())
+            delay = target - now()
+            if delay > 0:
                 # time.sleep (clock_nanosleep) wakes more punctually than Event.wait's timed lock;
                 # the stop flag is seen within one period.
-                time.sleep(delay)
+                time.sleep(delay * 1e-9)
                 if self._stop.is_set():
                     break
-            elif delay < -1.0:
-                # Suspended or starved for over a second: resume the cadence from now (the
-                # scheduler catches up the simulation, bounded by max_steps_per_tick/max_lag).
-                deadline = time.monotonic()
             if not self.context.ok():
                 break
             try:
-                self._on_tick()
+                self._on_tick(now(), target)
             except Exception as exc:  # noqa: BLE001 - the ticker must survive and say why
                 if self.context.ok():
                     self.get_logger().error(f'tick failed: {exc!r}', throttle_duration_sec=5.0)
+
+    def _next_tick_ns(self, period_ns: int, now_ns: int) -> int:
+        """System time (ns) of the next real-time tick: just after its last step is due."""
+        sim = self._scheduler.sim_time_ns
+        if sim is None or self._stepper is None or self._stopped:
+            return now_ns + period_ns       # nothing to integrate yet: look again a period later
+        return sim + period_ns + TICK_MARGIN_NS
 
     # -- parameters ------------------------------------------------------------------------
     def _apply(self, runtime) -> None:
@@ -263,15 +319,16 @@ class VehicleNode(Node):
             f' {road.z.size} samples')
 
     # -- integration -----------------------------------------------------------------------
-    def _on_tick(self) -> None:
+    def _on_tick(self, now_ns: int | None = None, target_ns: int | None = None) -> None:
         with self._lock:
-            self._tick()
+            if target_ns is not None and self._stepper is not None and not self._stopped:
+                self._wake_latencies.append(now_ns - target_ns)
+            self._tick(self.get_clock().now().nanoseconds if now_ns is None else now_ns)
 
-    def _tick(self) -> None:
+    def _tick(self, now_ns: int) -> None:
         stepper = self._stepper
         if stepper is None or self._stopped:
             return
-        now_ns = self.get_clock().now().nanoseconds
         plan = self._scheduler.plan(now_ns)
         if plan.kind is TickKind.START or plan.kind is TickKind.RESET:
             if plan.kind is TickKind.RESET:
@@ -387,6 +444,7 @@ class VehicleNode(Node):
             else:
                 status.level, status.message = DiagnosticStatus.OK, 'running'
         ticks = max(self._scheduler.ticks, 1)
+        latencies, self._wake_latencies = self._wake_latencies, []
         # Counted by the Stepper at the located instants, so flights between samples count too.
         lift_offs = list(self._lift_offs)
         if self._stepper is not None:
@@ -411,6 +469,13 @@ class VehicleNode(Node):
             'cost_messages_us_per_step': f'{build * per_step:.2f}',
             'cost_publishing_us_per_step': f'{publish * per_step:.2f}',
         }
+        if self._ticker is not None:
+            # How far after its aim each real-time tick started (the OS's wake-up latency plus
+            # any wait for the lock), over the ticks since the last diagnostics.
+            lat = sorted(latencies) or [0]
+            for name, q in (('p50', 50), ('p99', 99), ('max', 100)):
+                value_ns = lat[min(len(lat) - 1, q * len(lat) // 100)]
+                values[f'tick_wake_latency_us_{name}'] = f'{value_ns * 1e-3:.1f}'
         for j, wheel in enumerate(self.model.wheel_names):
             values[f'lift_offs_{wheel}'] = str(lift_offs[j])
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]

@@ -26,10 +26,18 @@ NODE_SPECS = (
     ParamSpec('track_y', 0.0, 'lateral position of the wheel track on the road', 'm',
               (-100.0, 100.0), read_only=True),
     ParamSpec('dt', 0.001, 'integration step (fixed)', 's', (1.0e-5, 0.1), read_only=True),
-    ParamSpec('publish_rate', 1000.0, 'timer rate; loads are published for every step, body '
-              'topics once per tick', 'Hz', (1.0, 10000.0), read_only=True),
+    ParamSpec('publish_rate', 1000.0, 'tick rate, rounded to a whole number of steps per tick; '
+              'loads are published for every step, body topics once per tick', 'Hz',
+              (1.0, 10000.0), read_only=True),
     ParamSpec('tick_cpu', -1, 'CPU core the real-time tick thread is pinned to (-1: not pinned); '
               'a pinned thread wakes with warmer caches', '-', (-1, 1023), read_only=True),
+    ParamSpec('tick_priority', 0, 'real-time tick thread: SCHED_FIFO priority 1..99 (needs '
+              'CAP_SYS_NICE or an rtprio limit; 0: normal scheduling)', '-', (0, 99),
+              read_only=True),
+    ParamSpec('cpu_dma_latency', -1, 'real time: hold a PM QoS request of this wake-up latency '
+              'on /dev/cpu_dma_latency while the node runs (keeps every core out of deep idle '
+              'states; needs write access; -1: leave the system alone)', 'us', (-1, 100000),
+              read_only=True),
     ParamSpec('max_steps_per_tick', 200, 'most steps integrated in one tick (catch-up bound)',
               '-', (1, 100000), read_only=True),
     ParamSpec('max_lag', 1.0, 'lag behind the clock beyond which steps are skipped', 's',

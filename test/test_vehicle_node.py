@@ -225,8 +225,7 @@ def test_diagnostics_report(make_node, ros_executor, road):
 
 def test_real_time_ticks_on_the_step_grid(make_node, ros_executor, road):
     # publish_rate 250 Hz at dt = 1 ms: a tick every 4 steps. Every step's load is published
-    # exactly once, stamped on the grid; the body topics come once per tick, so their stamps
-    # advance by whole ticks (4 ms each, more only after a late tick).
+    # exactly once, stamped on the grid; the body topics come once per tick.
     helper = make_node('test_helper')
     source = RoadSource(helper)
     wrenches = Recorder(helper, WrenchStamped, 'contact/wheel/wrench')
@@ -237,13 +236,16 @@ def test_real_time_ticks_on_the_step_grid(make_node, ros_executor, road):
     stamps = np.array([stamp_ns(m) for m in wrenches.msgs])
     steps = np.diff(stamps)
     assert set(steps.tolist()) == {MS}, set(steps.tolist())
-    ticks = np.diff([stamp_ns(m) for m in joints.msgs])
-    assert np.all(ticks % (4 * MS) == 0) and np.all(ticks > 0)
-    assert np.count_nonzero(ticks == 4 * MS) > 0.8 * ticks.size
+    # A late tick runs every step due (its body stamp falls off the 4-step grid); the next
+    # ticks are aimed at the grid again.
+    body = np.array([stamp_ns(m) for m in joints.msgs])
+    assert np.all(np.diff(body) > 0)
+    assert np.count_nonzero((body - body[0]) % (4 * MS) == 0) > 0.8 * body.size
     # The next tick is aimed just after the last step of the next period is due.
     with node._lock:     # no tick in between
-        sim = node._scheduler.sim_time_ns
-        assert node._next_tick_ns(4 * MS, sim) == sim + 4 * MS + 20_000
+        origin, sim = node._scheduler.origin_ns, node._scheduler.sim_time_ns
+        target = node._next_tick_ns(4 * MS, sim)
+    assert sim < target - 20_000 <= sim + 4 * MS and (target - 20_000 - origin) % (4 * MS) == 0
 
 
 def test_cpu_dma_latency_unavailable_is_a_warning(monkeypatch):

@@ -245,11 +245,17 @@ class VehicleNode(Node):
                     self.get_logger().error(f'tick failed: {exc!r}', throttle_duration_sec=5.0)
 
     def _next_tick_ns(self, period_ns: int, now_ns: int) -> int:
-        """System time (ns) of the next real-time tick: just after its last step is due."""
-        sim = self._scheduler.sim_time_ns
+        """System time (ns) of the next real-time tick: just after its last step is due.
+
+        Ticks stay on multiples of the tick period from the origin, also after a late tick
+        that ran more than its steps (so the body topics keep their period's grid).
+        """
+        scheduler = self._scheduler
+        sim = scheduler.sim_time_ns
         if sim is None or self._stepper is None or self._stopped:
             return now_ns + period_ns       # nothing to integrate yet: look again a period later
-        return sim + period_ns + TICK_MARGIN_NS
+        origin = scheduler.origin_ns
+        return origin + ((sim - origin) // period_ns + 1) * period_ns + TICK_MARGIN_NS
 
     # -- parameters ------------------------------------------------------------------------
     def _apply(self, runtime) -> None:

@@ -27,29 +27,32 @@ def test_templates_equal_rclpy_serialization(kind):
     for _ in range(250):
         stepper.step()
     out = stepper.outputs()
+    values = stepper.output_values()
     msgs = VehicleMessages(model, 'road', 'base_link', 1.25)
     sec, nsec = 1234, 567_000_001
-    msgs.fill_loads(out, sec, nsec)
-    msgs.fill_body(out, sec, nsec)
+    loads = msgs.pack_loads(values, sec, nsec)
+    assert len(loads) == 2 * model.n_wheels
+    wrenches, points = loads[0::2], loads[1::2]
+    joint_state, accel, odom = msgs.pack_body(values, sec, nsec)
     for j in range(model.n_wheels):
         w = WrenchStamped()
         w.header.frame_id = 'road'
         w.header.stamp.sec, w.header.stamp.nanosec = sec, nsec
         w.wrench.force.z = -float(out.force[j])
         # CDR padding bytes are not defined: compare what a subscriber decodes.
-        assert deserialize_message(msgs.wrenches[j], WrenchStamped) == w
-        assert len(msgs.wrenches[j]) == len(serialize_message(w))
+        assert deserialize_message(wrenches[j], WrenchStamped) == w
+        assert len(wrenches[j]) == len(serialize_message(w))
         assert out.force[j] > 0.0
         p = PointStamped()
         p.header = w.header
         p.point.x, p.point.y, p.point.z = float(out.wheel_x[j]), 1.25, float(out.wheel_y[j])
-        assert deserialize_message(msgs.points[j], PointStamped) == p
-    js = deserialize_message(msgs.joint_state, JointState)
+        assert deserialize_message(points[j], PointStamped) == p
+    js = deserialize_message(joint_state, JointState)
     assert list(js.name) == list(model.dof_names)
     np.testing.assert_array_equal(js.position, out.x)
     np.testing.assert_array_equal(js.velocity, out.xdot)
     assert (js.header.stamp.sec, js.header.stamp.nanosec) == (sec, nsec)
-    od = deserialize_message(msgs.odom, Odometry)
+    od = deserialize_message(odom, Odometry)
     assert od.pose.pose.position.x == out.cg_x and od.pose.pose.position.y == 1.25
     assert od.twist.twist.linear.x == 17.0 and od.child_frame_id == 'base_link'
     if 'theta' in model.dof_names:
@@ -57,7 +60,7 @@ def test_templates_equal_rclpy_serialization(kind):
         # REP 103: ROS pitch = -theta, a rotation about +y.
         assert od.pose.pose.orientation.y == pytest.approx(math.sin(-theta / 2), abs=1e-15)
         assert od.pose.pose.orientation.w == pytest.approx(math.cos(theta / 2), abs=1e-15)
-        acc = deserialize_message(msgs.accel, AccelStamped)
+        acc = deserialize_message(accel, AccelStamped)
         assert acc.accel.angular.y == -out.xddot[model.dof_names.index('theta')]
     if 'x_s' in model.dof_names:
         assert od.pose.pose.position.z == out.x[model.dof_names.index('x_s')]
@@ -68,9 +71,14 @@ def test_templates_equal_rclpy_serialization(kind):
 def test_footprint_cloud_carries_the_tyre_force(footprint):
     model = build_model('hcm4')
     stepper = Stepper(model, iso8608('C', length=200.0, seed=1), 20.0, 1e-3, start_x=5.0)
+    for _ in range(100):
+        stepper.step()
     out = stepper.outputs()
     cloud = FootprintCloud(footprint, 2, 41, 31, 'road', 0.5)
-    msg = deserialize_message(cloud.fill(out, 7, 8), PointCloud2)
+    msg = deserialize_message(cloud.pack(stepper.output_values(), 7, 8), PointCloud2)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (7, 8)
+    assert msg.header.frame_id == 'road'
+    assert len(msg.data) == msg.row_step == 24 * msg.width
     assert [f.name for f in msg.fields] == ['x', 'y', 'load']
     data = np.frombuffer(bytes(msg.data), dtype='<f8').reshape(-1, 3)
     per = data.shape[0] // 2
@@ -84,3 +92,39 @@ def test_footprint_cloud_carries_the_tyre_force(footprint):
             assert (0.995 if footprint.truncate else 0.93) < share < 1.001
         np.testing.assert_allclose(rows[:, 2].max(), footprint.p0(out.force[j]), rtol=1e-12)
         assert rows[:, 0].mean() == pytest.approx(out.wheel_x[j], abs=1e-12)
+
+
+def test_output_values_equal_outputs_in_every_contact_mode():
+    # The node publishes output_values(), vload-sim writes outputs(): the same numbers, also
+    # while a tyre is in the air (a bump throws the qcm's wheel off the road).
+    from vload_ros.core.road import RoadProfile
+    model = build_model('qcm')
+    x = np.arange(0.0, 60.0, 0.01)
+    z = np.where((x > 20.0) & (x < 20.3), 0.08, 0.0)
+    stepper = Stepper(model, RoadProfile.from_samples(x, z), 20.0, 1e-3, start_x=5.0)
+    modes = set()
+    for _ in range(1500):
+        stepper.step()
+        out, v = stepper.outputs(), stepper.output_values()
+        modes.add(stepper.mode)
+        for name in ('x', 'xdot', 'xddot', 'wheel_x', 'wheel_y', 'wheel_ydot', 'force',
+                     'force_dyn', 'contact'):
+            assert list(getattr(out, name)) == list(getattr(v, name)), name
+        assert (out.t, out.speed, out.cg_x) == (v.t, v.speed, v.cg_x)
+        assert all(f >= 0.0 for f in v.force)
+    assert modes == {0, 1}
+
+
+def test_packer_equals_patched_template():
+    from vload_ros.ros.serialized import MessageTemplate
+    w = WrenchStamped()
+    w.header.frame_id = 'road_frame_with_a_long_name'
+    template = MessageTemplate(w, [lambda m, v: setattr(m.wrench.force, 'z', v)])
+    pack = template.packer()
+    for sec, nsec, fz in [(0, 0, 0.0), (12, 999_999_999, -1234.5), (-3, 5, 1e300)]:
+        template.set_stamp(sec, nsec)
+        template.set(0, fz)
+        assert pack(sec, nsec, fz) == template.bytes()
+    with pytest.raises(ValueError, match='message order'):
+        MessageTemplate(PointStamped(), [lambda m, v: setattr(m.point, 'z', v),
+                                         lambda m, v: setattr(m.point, 'x', v)]).packer()

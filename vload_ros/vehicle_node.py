@@ -53,6 +53,18 @@ NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 TICK_MARGIN_NS = 20_000
 
 
+def publish_bytes(publisher):
+    """``f(cdr_bytes)`` publishing serialized bytes on ``publisher`` (rclpy ``Publisher``).
+
+    rclpy's ``publish`` enters the publisher's handle as a context manager and type-checks the
+    message on every call (half of a serialized publish here); the node publishes only its own
+    preserialized bytes and destroys its publishers only after its tick thread has stopped, so it
+    calls the handle's ``publish_raw`` directly where this rclpy has it.
+    """
+    raw = getattr(getattr(publisher, 'handle', None), 'publish_raw', None)
+    return raw if callable(raw) else publisher.publish
+
+
 def name_os_thread(name: str) -> None:
     """Give the calling thread an OS-level name (Linux prctl PR_SET_NAME; elsewhere nothing)."""
     try:
@@ -138,14 +150,17 @@ class VehicleNode(Node):
             # with an incompatible QoS is still reported on its own side.
             return self.create_publisher(msg_type, topic, qos, event_callbacks=NO_EVENTS)
 
-        self._wrench_pubs = [publisher(WrenchStamped, f'contact/{w}/wrench', load_qos)
-                             for w in self.model.wheel_names]
-        self._point_pubs = [publisher(PointStamped, f'contact/{w}/point', load_qos)
-                            for w in self.model.wheel_names]
-        self._joint_pub = publisher(JointState, 'body/joint_states', BODY_QOS)
-        self._accel_pub = publisher(AccelStamped, 'body/accel', BODY_QOS)
-        self._odom_pub = publisher(Odometry, 'odom', BODY_QOS)
+        self._load_pubs = []
+        for w in self.model.wheel_names:       # the order of VehicleMessages.pack_loads
+            self._load_pubs.append(publisher(WrenchStamped, f'contact/{w}/wrench', load_qos))
+            self._load_pubs.append(publisher(PointStamped, f'contact/{w}/point', load_qos))
+        self._body_pubs = [publisher(JointState, 'body/joint_states', BODY_QOS),
+                           publisher(AccelStamped, 'body/accel', BODY_QOS),
+                           publisher(Odometry, 'odom', BODY_QOS)]
         self._footprint_pub = publisher(PointCloud2, 'contact/footprint', BODY_QOS)
+        self._publish_load = [publish_bytes(p) for p in self._load_pubs]
+        self._publish_bodies = [publish_bytes(p) for p in self._body_pubs]
+        self._publish_footprint = publish_bytes(self._footprint_pub)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', BODY_QOS)
         self._footprint = FootprintCloud(
             build_footprint(values), self.model.n_wheels, values['footprint.points'],
@@ -154,7 +169,6 @@ class VehicleNode(Node):
         self._road: RoadProfile | None = None
         self._assembler = RoadAssembler()
         self._stepper: Stepper | None = None
-        self._out = None
         self._stopped = False
         # Lift-offs of earlier runs (the Stepper's own counters restart with a reset).
         self._lift_offs = [0] * self.model.n_wheels
@@ -312,7 +326,6 @@ class VehicleNode(Node):
         if first:
             self._stepper = Stepper(self.model, self._driven_road(), self._runtime.speed, self.dt,
                                     self.start_x, unilateral=self.unilateral)
-            self._out = self._stepper.outputs()
             self._scheduler.restart()
         else:
             self._stepper.set_road(self._driven_road())
@@ -342,8 +355,9 @@ class VehicleNode(Node):
                     'clock jumped backwards: vehicle reset to rest at start_x')
             self._lift_offs = [a + b for a, b in zip(self._lift_offs, stepper.lift_offs)]
             stepper.reset(front_x=self.start_x)
-            self._publish_loads(self._scheduler.origin_ns)
-            self._publish_body(self._scheduler.origin_ns)
+            values = stepper.output_values()
+            self._publish_loads(values, self._scheduler.origin_ns)
+            self._publish_body(values, self._scheduler.origin_ns)
             return
         if plan.kind is TickKind.SKIP:
             self.get_logger().warning(
@@ -355,19 +369,22 @@ class VehicleNode(Node):
         perf = time.perf_counter
         cost = self._cost
         published = None
+        values = None
         for _ in range(plan.steps):
             t_a = perf()
             stepper.step()
-            cost[0] += perf() - t_a
             t_ns += self._scheduler.dt_ns
             # Past the end: wrap the chainage first (published chainages stay on the road), or
             # stop without publishing a state beyond it.
             if self._end_of_road():
+                cost[0] += perf() - t_a
                 break
-            self._publish_loads(t_ns)
+            values = stepper.output_values()
+            cost[0] += perf() - t_a
+            self._publish_loads(values, t_ns)
             published = t_ns
         if published is not None:
-            self._publish_body(published)
+            self._publish_body(values, published)
 
     def _end_of_road(self) -> bool:
         road, stepper = self._road, self._stepper
@@ -381,37 +398,32 @@ class VehicleNode(Node):
         self.get_logger().warning('end of road reached: vehicle stopped (end_of_road=stop)')
         return True
 
-    def _publish_loads(self, t_ns: int) -> None:
+    def _publish_loads(self, values, t_ns: int) -> None:
         perf = time.perf_counter
         t_a = perf()
-        out = self._stepper.outputs(self._out)
         sec, nanosec = divmod(t_ns, 1_000_000_000)
-        msgs = self._msgs
-        msgs.fill_loads(out, sec, nanosec)
+        loads = self._msgs.pack_loads(values, sec, nanosec)
         t_b = perf()
-        for j, pub in enumerate(self._wrench_pubs):
-            pub.publish(msgs.wrenches[j])
-            self._point_pubs[j].publish(msgs.points[j])
+        for publish, data in zip(self._publish_load, loads):
+            publish(data)
         cost = self._cost
         cost[1] += t_b - t_a
         cost[2] += perf() - t_b
         cost[3] += 1
 
-    def _publish_body(self, t_ns: int) -> None:
+    def _publish_body(self, values, t_ns: int) -> None:
         # The body topics carry the state of the last step published by _publish_loads.
         perf = time.perf_counter
         t_a = perf()
         sec, nanosec = divmod(t_ns, 1_000_000_000)
-        msgs = self._msgs
-        msgs.fill_body(self._out, sec, nanosec)
-        footprint = (self._footprint.fill(self._out, sec, nanosec)
+        bodies = self._msgs.pack_body(values, sec, nanosec)
+        footprint = (self._footprint.pack(values, sec, nanosec)
                      if self._runtime.footprint_enabled else None)
         t_b = perf()
-        self._joint_pub.publish(msgs.joint_state)
-        self._accel_pub.publish(msgs.accel)
-        self._odom_pub.publish(msgs.odom)
+        for publish, data in zip(self._publish_bodies, bodies):
+            publish(data)
         if footprint is not None:
-            self._footprint_pub.publish(footprint)
+            self._publish_footprint(footprint)
         cost = self._cost
         cost[1] += t_b - t_a
         cost[2] += perf() - t_b

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import typing
 
 import numpy as np
 
@@ -47,6 +48,27 @@ class OutputMap:
         k, c, r = model.tyre_k, model.tyre_c, model.R
         # Fdyn = k (y - R x) + c (y' - R x'); as one matrix on [x, x', y, y'].
         self.force = np.hstack([-k[:, None] * r, -c[:, None] * r, np.diag(k), np.diag(c)])
+
+
+class StepValues(typing.NamedTuple):
+    """The outputs at the current step as lists of Python floats (see :class:`StepOutputs`).
+
+    The same numbers as ``Stepper.outputs()`` (one computation serves both); lists are what a
+    message packer consumes, so the node's per-step path builds no numpy arrays.
+    """
+
+    t: float
+    x: list
+    xdot: list
+    xddot: list
+    wheel_x: list
+    wheel_y: list
+    wheel_ydot: list
+    force: list
+    force_dyn: list
+    contact: list
+    speed: float
+    cg_x: float
 
 
 @dataclasses.dataclass
@@ -129,7 +151,13 @@ class Stepper:
         self._next = np.zeros(n2 + model.n_wheels)
         self._next_state = self._next[:n2]
         self._fdyn_next = self._next[n2:]
+        # x'' = accel @ [x, x', y, y'] (+ the mode's constant part), per contact mode, built
+        # when the mode first occurs; Fdyn = force @ [x, x', y, y'] in every mode.
+        self._accel_mats: dict[int, tuple[np.ndarray, list | None]] = {}
+        self._accel_buf = np.zeros(model.n_dof)
+        self._fdyn_buf = np.zeros(model.n_wheels)
         self._static = np.asarray(model.static_loads, dtype=float)
+        self._static_list = [float(v) for v in model.static_loads]
         self._neg_static = [-float(v) for v in model.static_loads]
         self._speed = check_speed(speed)
         self.start_x = float(start_x)
@@ -312,39 +340,68 @@ class Stepper:
             self.landings[event.wheel] += 1
         self.events.append(event)
 
+    def _accel_matrix(self, mode: int):
+        entry = self._accel_mats.get(mode)
+        if entry is None:
+            if mode == 0:
+                entry = (self._outmap.accel, None)
+            else:
+                cmode = self.contact_model.mode(mode)
+                entry = (np.ascontiguousarray(cmode.accel), [float(v) for v in cmode.accel_f])
+            self._accel_mats[mode] = entry
+        return entry
+
+    def output_values(self) -> StepValues:
+        """Outputs at the current step as Python floats (no numpy array is allocated)."""
+        n, w = self.model.n_dof, self.model.n_wheels
+        mode = self._mode
+        accel, accel_f = self._accel_matrix(mode)
+        # Two products (not one stacked): each output is then bit for bit x'' = accel @ xu and
+        # Fdyn = force @ xu of OutputMap, whatever the BLAS kernel does with the row count.
+        np.dot(accel, self._xu, out=self._accel_buf)
+        np.dot(self._outmap.force, self._xu, out=self._fdyn_buf)
+        xddot = self._accel_buf.tolist()
+        if accel_f is not None:
+            xddot = [a + b for a, b in zip(xddot, accel_f)]
+        force_dyn = self._fdyn_buf.tolist()
+        state = self._state.tolist()
+        u = self._u.tolist()
+        force = []
+        contact = []
+        for j, (static, fdyn) in enumerate(zip(self._static_list, force_dyn)):
+            if (mode >> j) & 1:
+                # In the air: no force; the dynamic part is minus the static share.
+                force_dyn[j] = -static
+                force.append(0.0)
+                contact.append(False)
+            else:
+                f = static + fdyn
+                force.append(f if f > 0.0 else 0.0)
+                contact.append(f > 0.0)
+        front = self._front_x(self.step_count)
+        return StepValues(self.t, state[:n], state[n:], xddot,
+                          [front + offset for offset in self._offset_list], u[:w], u[w:],
+                          force, force_dyn, contact, self._speed, front + self.model.cg_offset)
+
     def outputs(self, out: StepOutputs | None = None) -> StepOutputs:
         """Outputs at the current step (into ``out`` if given, reusing its arrays)."""
         m = self.model
         n, w = m.n_dof, m.n_wheels
-        xu = self._xu
-        front = self._front_x(self.step_count)
         if out is None:
             out = StepOutputs(0.0, np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(w), np.zeros(w),
                               np.zeros(w), np.zeros(w), np.zeros(w), np.ones(w, dtype=bool),
                               0.0, 0.0)
-        out.t = self.t
-        out.x[:] = self._state[:n]
-        out.xdot[:] = self._state[n:]
-        mode = self._mode
-        if mode == 0:
-            np.matmul(self._outmap.accel, xu, out=out.xddot)
-        else:
-            cmode = self.contact_model.mode(mode)
-            np.matmul(cmode.accel, xu, out=out.xddot)
-            out.xddot += cmode.accel_f
-        np.add(front, self._offsets, out=out.wheel_x)
-        out.wheel_y[:] = self._u[:w]
-        out.wheel_ydot[:] = self._u[w:]
-        np.matmul(self._outmap.force, xu, out=out.force_dyn)
-        np.add(m.static_loads, out.force_dyn, out=out.force)
-        if mode:
-            for j in range(w):
-                if (mode >> j) & 1:
-                    # In the air: no force; the dynamic part is minus the static share.
-                    out.force_dyn[j] = -self._static[j]
-                    out.force[j] = 0.0
-        np.greater(out.force, 0.0, out=out.contact)
-        np.maximum(out.force, 0.0, out=out.force)
-        out.speed = self._speed
-        out.cg_x = front + m.cg_offset
+        v = self.output_values()
+        out.t = v.t
+        out.x[:] = v.x
+        out.xdot[:] = v.xdot
+        out.xddot[:] = v.xddot
+        out.wheel_x[:] = v.wheel_x
+        out.wheel_y[:] = v.wheel_y
+        out.wheel_ydot[:] = v.wheel_ydot
+        out.force[:] = v.force
+        out.force_dyn[:] = v.force_dyn
+        out.contact[:] = v.contact
+        out.speed = v.speed
+        out.cg_x = v.cg_x
         return out

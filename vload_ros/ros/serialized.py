@@ -74,6 +74,48 @@ class MessageTemplate:
             raise ValueError(f'block must be {size} bytes, got {len(data)}')
         self.buffer[offset:offset + size] = data
 
+    def packer(self) -> Callable[..., bytes]:
+        """``pack(sec, nanosec, *values) -> bytes``: the whole message from one ``struct`` call.
+
+        The constant parts of the template go in as fixed-length byte strings between the
+        patched fields, so a message costs one C call and one allocation (no bytearray copy).
+        The float64 fields must have been given in the order they lie in the message. With a
+        bytes block, its data is the value in its place (exactly its size: struct would pad or
+        cut silently, so the caller's data must have the template's fixed size).
+        """
+        # (offset, size, struct code) of every patched part, in message order.
+        parts = [(self._stamp_offset, 8, 'iI')] + [(o, 8, 'd') for o in self._offsets]
+        if self._block is not None:
+            offset, size = self._block
+            parts.append((offset, size, f'{size}s'))
+        offsets = [part[0] for part in parts]
+        if offsets != sorted(offsets):
+            raise ValueError('packer: the stamp, the fields and the block must be given in '
+                             'message order')
+        fmt, consts, pos = ['<'], [], 0
+        for offset, size, code in parts:
+            fmt.append(f'{offset - pos}s{code}')
+            consts.append(bytes(self.buffer[pos:offset]))
+            pos = offset + size
+        fmt.append(f'{len(self.buffer) - pos}s')
+        consts.append(bytes(self.buffer[pos:]))
+        spack = struct.Struct(''.join(fmt)).pack
+        c = consts
+        # Spelled out for the common arities: no argument list is assembled per call.
+        if len(parts) == 2:
+            return lambda sec, nsec, a: spack(c[0], sec, nsec, c[1], a, c[2])
+        if len(parts) == 3:
+            return lambda sec, nsec, a, b: spack(c[0], sec, nsec, c[1], a, c[2], b, c[3])
+
+        def pack(sec, nsec, *values):
+            args = [c[0], sec, nsec]
+            for const, value in zip(c[1:], values):
+                args.append(const)
+                args.append(value)
+            args.append(c[-1])
+            return spack(*args)
+        return pack
+
     def bytes(self) -> bytes:
         """The message as CDR bytes, ready for ``Publisher.publish``."""
         return bytes(self.buffer)

@@ -12,8 +12,8 @@ Sign and frame conventions (REP 103, z up):
 * ``body/joint_states``: the DOF names with the paper's signs (theta > 0 front up), position and
   velocity.
 
-Messages are serialized once (``serialized.MessageTemplate``) and only their numeric fields are
-rewritten in the CDR bytes each tick.
+Messages are serialized once (``serialized.MessageTemplate``); each tick packs the CDR bytes of a
+message in one ``struct`` call from its constant parts and the step's numbers.
 """
 from __future__ import annotations
 
@@ -46,98 +46,83 @@ def _item_setter(field: str, index: int):
 
 
 class VehicleMessages:
-    """Preserialized messages of one vehicle; ``fill_*`` write one step's outputs into them.
+    """Preserialized messages of one vehicle, packed from one step's ``StepValues``.
 
-    After ``fill_loads``, ``wrenches[j]`` and ``points[j]`` are the CDR bytes of wheel j's
-    WrenchStamped and PointStamped; after ``fill_body``, ``joint_state``, ``accel`` and ``odom``
-    the body messages (publish them as they are: ``Publisher.publish`` takes bytes).
+    ``pack_loads`` gives the CDR bytes of every wheel's WrenchStamped and PointStamped,
+    ``pack_body`` those of JointState, AccelStamped and Odometry: publish them as they are
+    (``Publisher.publish`` takes bytes). Each message is one ``struct`` call
+    (``MessageTemplate.packer``).
     """
 
     def __init__(self, model, road_frame: str, base_frame: str, track_y: float) -> None:
         self.model = model
         self.track_y = float(track_y)
         n = model.n_dof
-        self._wrench = []
-        self._point = []
+        self._wrench_packers = []
+        self._point_packers = []
         for _ in model.wheel_names:
             w = WrenchStamped()
             w.header.frame_id = road_frame
-            self._wrench.append(MessageTemplate(w, [_setter('wrench.force.z')]))
+            self._wrench_packers.append(
+                MessageTemplate(w, [_setter('wrench.force.z')]).packer())
             p = PointStamped()
             p.header.frame_id = road_frame
             p.point.y = self.track_y
-            self._point.append(MessageTemplate(p, [_setter('point.x'), _setter('point.z')]))
+            self._point_packers.append(
+                MessageTemplate(p, [_setter('point.x'), _setter('point.z')]).packer())
         js = JointState()
         js.header.frame_id = base_frame
         js.name = list(model.dof_names)
         js.position = [0.0] * n
         js.velocity = [0.0] * n
-        self._joint = MessageTemplate(
+        self._joint_packer = MessageTemplate(
             js, [_item_setter('position', i) for i in range(n)]
-            + [_item_setter('velocity', i) for i in range(n)])
+            + [_item_setter('velocity', i) for i in range(n)]).packer()
         acc = AccelStamped()
         acc.header.frame_id = base_frame
-        self._accel = MessageTemplate(acc, [_setter('accel.linear.z'), _setter('accel.angular.y')])
+        self._accel_packer = MessageTemplate(
+            acc, [_setter('accel.linear.z'), _setter('accel.angular.y')]).packer()
         od = Odometry()
         od.header.frame_id = road_frame
         od.child_frame_id = base_frame
         od.pose.pose.position.y = self.track_y
-        self._odom = MessageTemplate(od, [
+        self._odom_packer = MessageTemplate(od, [
             _setter('pose.pose.position.x'), _setter('pose.pose.position.z'),
             _setter('pose.pose.orientation.y'), _setter('pose.pose.orientation.w'),
             _setter('twist.twist.linear.x'), _setter('twist.twist.linear.z'),
-            _setter('twist.twist.angular.y')])
+            _setter('twist.twist.angular.y')]).packer()
         names = model.dof_names
         self._i_heave = names.index('x_s') if 'x_s' in names else None
         self._i_theta = names.index('theta') if 'theta' in names else None
-        self.wrenches: list[bytes] = [t.bytes() for t in self._wrench]
-        self.points: list[bytes] = [t.bytes() for t in self._point]
-        self.joint_state = self._joint.bytes()
-        self.accel = self._accel.bytes()
-        self.odom = self._odom.bytes()
+        self._load_packers = list(zip(self._wrench_packers, self._point_packers))
 
-    def fill_loads(self, out, sec: int, nanosec: int) -> None:
-        """Contact wrench (force.z = -F) and contact point of every wheel at stamp sec.nanosec."""
-        force, wheel_x, wheel_y = out.force, out.wheel_x, out.wheel_y
-        for j in range(len(self._wrench)):
-            w = self._wrench[j]
-            w.set_stamp(sec, nanosec)
-            w.set(0, -float(force[j]))
-            self.wrenches[j] = w.bytes()
-            p = self._point[j]
-            p.set_stamp(sec, nanosec)
-            p.set(0, float(wheel_x[j]))
-            p.set(1, float(wheel_y[j]))
-            self.points[j] = p.bytes()
+    def pack_loads(self, v, sec: int, nanosec: int) -> list[bytes]:
+        """[wrench, point] of every wheel in wheel order, stamped sec.nanosec.
 
-    def fill_body(self, out, sec: int, nanosec: int) -> None:
+        Wrench: force.z = -F (the force on the road). Point: x = chainage, y = track, z = road
+        elevation.
+        """
+        out = []
+        for (wrench, point), f, x, z in zip(self._load_packers, v.force, v.wheel_x, v.wheel_y):
+            out.append(wrench(sec, nanosec, -f))
+            out.append(point(sec, nanosec, x, z))
+        return out
+
+    def pack_body(self, v, sec: int, nanosec: int) -> tuple[bytes, bytes, bytes]:
         """Joint states (paper signs), body acceleration and odometry (REP 103 pitch)."""
-        js = self._joint
-        js.set_stamp(sec, nanosec)
-        n = len(out.x)
-        for i in range(n):
-            js.set(i, float(out.x[i]))
-            js.set(n + i, float(out.xdot[i]))
-        self.joint_state = js.bytes()
+        joint = self._joint_packer(sec, nanosec, *v.x, *v.xdot)
         heave = heave_v = heave_a = theta = theta_v = theta_a = 0.0
         if self._i_heave is not None:
             i = self._i_heave
-            heave, heave_v, heave_a = float(out.x[i]), float(out.xdot[i]), float(out.xddot[i])
+            heave, heave_v, heave_a = v.x[i], v.xdot[i], v.xddot[i]
         if self._i_theta is not None:
             i = self._i_theta
-            theta, theta_v, theta_a = float(out.x[i]), float(out.xdot[i]), float(out.xddot[i])
-        acc = self._accel
-        acc.set_stamp(sec, nanosec)
-        acc.set(0, heave_a)
-        acc.set(1, ros_pitch(theta_a))
-        self.accel = acc.bytes()
-        od = self._odom
-        od.set_stamp(sec, nanosec)
+            theta, theta_v, theta_a = v.x[i], v.xdot[i], v.xddot[i]
+        accel = self._accel_packer(sec, nanosec, heave_a, ros_pitch(theta_a))
         half = 0.5 * ros_pitch(theta)
-        for i, value in enumerate((float(out.cg_x), heave, math.sin(half), math.cos(half),
-                                   float(out.speed), heave_v, ros_pitch(theta_v))):
-            od.set(i, value)
-        self.odom = od.bytes()
+        odom = self._odom_packer(sec, nanosec, v.cg_x, heave, math.sin(half), math.cos(half),
+                                 v.speed, heave_v, ros_pitch(theta_v))
+        return joint, accel, odom
 
 
 class FootprintCloud:
@@ -165,7 +150,13 @@ class FootprintCloud:
         self.n_wheels = n_wheels
         self.track_y = float(track_y)
         per = self._dx.size
-        self._data = np.zeros((n_wheels * per, 3))
+        # (wheel, sample, [x, y, load]) in one little-endian block: a fill is two broadcast
+        # products over every wheel at once.
+        self._data = np.zeros((n_wheels, per, 3), dtype='<f8')
+        self._dx_row = self._dx[None, :]
+        self._shape_row = self._shape[None, :]
+        self._wheel_x = np.zeros((n_wheels, 1))
+        self._force = np.zeros((n_wheels, 1))
         msg = PointCloud2()
         msg.header.frame_id = frame_id
         msg.height = 1
@@ -176,19 +167,14 @@ class FootprintCloud:
         msg.point_step = 24
         msg.row_step = 24 * msg.width
         msg.is_dense = True
-        self._data[:, 1] = self.track_y + np.tile(self._dy, n_wheels)
-        self._template = MessageTemplate(
-            msg, block=(lambda m, data: setattr(m, 'data', data), self._data.nbytes))
+        self._data[:, :, 1] = self.track_y + self._dy[None, :]
+        self._packer = MessageTemplate(
+            msg, block=(lambda m, data: setattr(m, 'data', data), self._data.nbytes)).packer()
 
-    def fill(self, out, sec: int, nanosec: int) -> bytes:
-        """CDR bytes of the footprints at ``out.wheel_x`` and ``out.force`` (linear in F)."""
-        per = self._dx.size
-        d = self._data
-        for j in range(self.n_wheels):
-            rows = slice(j * per, (j + 1) * per)
-            np.add(self._dx, out.wheel_x[j], out=d[rows, 0])
-            np.multiply(self._shape, out.force[j], out=d[rows, 2])
-        t = self._template
-        t.set_stamp(sec, nanosec)
-        t.set_block(d.astype('<f8', copy=False).data.cast('B'))
-        return t.bytes()
+    def pack(self, v, sec: int, nanosec: int) -> bytes:
+        """CDR bytes of the footprints at ``v.wheel_x`` with forces ``v.force`` (linear in F)."""
+        self._wheel_x[:, 0] = v.wheel_x
+        self._force[:, 0] = v.force
+        np.add(self._dx_row, self._wheel_x, out=self._data[:, :, 0])
+        np.multiply(self._shape_row, self._force, out=self._data[:, :, 2])
+        return self._packer(sec, nanosec, self._data.tobytes())

@@ -3,10 +3,12 @@
 Starts roughness_node and vehicle_node (hcm4, dt = 1 ms, publish_rate 1 kHz, footprint on) as
 processes from the colcon install tree (as `ros2 run` would), then
 
-1. real time, for ``--seconds`` (default 60): the node's own diagnostics over the window
-   (real-time factor, late ticks, CPU time of its own process as a share of one core, cost per
-   step of integration / message building / publishing) and the wrench rate received here;
-   also the process CPU time read from /proc for cross-check;
+1. real time, for ``--seconds`` (default 60) each, once with the node's defaults and once with
+   its real-time tuning (tick_priority 10, cpu_dma_latency 0 us; a setting the machine refuses is
+   a warning in /tmp/vload_bench_node.log), or once with the tuning flags given: the node's own
+   diagnostics over the window (real-time factor, late ticks, wake-up latency, cost per step of
+   integration / message building / publishing), the CPU time of its process from /proc (total
+   and per thread) and the wrench rate received here;
 2. lockstep: a fresh vehicle_node with use_sim_time; this script publishes /clock as fast as the
    node consumes it (the next clock value once the loads of the previous one arrived, or with a few
    clock messages in flight), with clock steps of 1 ms and 10 ms, and prints simulated seconds per
@@ -92,13 +94,18 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--seconds', type=float, default=60.0)
     ap.add_argument('--lockstep-steps', type=int, default=20000)
-    ap.add_argument('--tick-cpu', type=int, default=-1,
+    ap.add_argument('--tick-cpu', type=int, default=None,
                     help="vehicle_node's tick_cpu for the real-time run (-1: not pinned)")
-    ap.add_argument('--tick-priority', type=int, default=0,
+    ap.add_argument('--tick-priority', type=int, default=None,
                     help="vehicle_node's tick_priority (SCHED_FIFO; 0: normal scheduling)")
-    ap.add_argument('--cpu-dma-latency', type=int, default=-1,
+    ap.add_argument('--cpu-dma-latency', type=int, default=None,
                     help="vehicle_node's cpu_dma_latency, us (-1: system default)")
     args = ap.parse_args()
+    custom = {k: v for k, v in (('tick_cpu', args.tick_cpu), ('tick_priority', args.tick_priority),
+                                ('cpu_dma_latency', args.cpu_dma_latency)) if v is not None}
+    # Without tuning flags: the node's defaults, then its real-time tuning (see README).
+    configs = ([('custom', custom)] if custom else
+               [('default', {}), ('tuned', {'tick_priority': 10, 'cpu_dma_latency': 0})])
     # Our own DDS graph: loopback only, and a domain id no other run on this machine uses now
     # (env.sh's per-user default would be shared with the user's other shells).
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
@@ -127,19 +134,19 @@ def main():
     rclpy.init(args=[])
     node = rclpy.create_node('bench_node')
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    counts = {'front': 0, 'rear': 0}
-    stamps = []
-    node.create_subscription(WrenchStamped, '/rt/contact/front/wrench',
-                             lambda m: counts.__setitem__('front', counts['front'] + 1), qos)
     diags = []
     node.create_subscription(DiagnosticArray, '/diagnostics', diags.append, qos)
-    try:
-        # ---- real time
+
+    def real_time_run(label, settings):
+        ns = f'/rt_{label}'
+        counts = {'front': 0}
+        sub = node.create_subscription(
+            WrenchStamped, f'{ns}/contact/front/wrench',
+            lambda m: counts.__setitem__('front', counts['front'] + 1), qos)
         veh = start(os.path.join(exe, 'vehicle_node'),
-                    ['-r', '__ns:=/rt', '-r', 'road/profile:=/road/profile',
-                     '-r', 'road/info:=/road/info', '-p', f'tick_cpu:={args.tick_cpu}',
-                     '-p', f'tick_priority:={args.tick_priority}',
-                     '-p', f'cpu_dma_latency:={args.cpu_dma_latency}', *common],
+                    ['-r', f'__ns:={ns}', '-r', 'road/profile:=/road/profile',
+                     '-r', 'road/info:=/road/info',
+                     *[a for k, v in settings.items() for a in ('-p', f'{k}:={v}')], *common],
                     env, log)
         t_end = time.monotonic() + 30
         while counts['front'] == 0 and time.monotonic() < t_end:
@@ -158,8 +165,9 @@ def main():
         c1, w1, n1 = cpu_seconds(veh.pid), time.monotonic(), counts['front']
         threads1 = thread_cpu_seconds(veh.pid)
         mine = [dict((kv.key, kv.value) for kv in s.values)
-                for d in diags for s in d.status if s.name.startswith('/rt/')]
+                for d in diags for s in d.status if s.name.startswith(f'{ns}/')]
         stop(veh)
+        node.destroy_subscription(sub)
         if len(mine) < 2:
             sys.exit('too few diagnostics received')
         first, last = mine[0], mine[-1]
@@ -167,27 +175,38 @@ def main():
         wall_diag = len(mine) - 1
         late = int(last['late_ticks']) - int(first['late_ticks'])
         rtf_values = [float(d['real_time_factor']) for d in mine[1:]]
-        print(f'real time, hcm4, dt 1 ms, 1 kHz, every topic (footprint on), tick_cpu '
-              f'{args.tick_cpu}, tick_priority {args.tick_priority}, cpu_dma_latency '
-              f'{args.cpu_dma_latency}, {w1 - w0:.1f} s:')
+        rtf = steps * 1e-3 / wall_diag
+        cpu = 100.0 * (c1 - c0) / (w1 - w0)
+        late_pct = 100.0 * late / max(steps, 1)
+        shown = ', '.join(f'{k} {v}' for k, v in settings.items()) or 'node defaults'
+        print(f'real time [{label}: {shown}], hcm4, dt 1 ms, 1 kHz, every topic (footprint on), '
+              f'{w1 - w0:.1f} s:')
         print(f'  real-time factor (steps x dt / wall, over the window): '
-              f'{steps * 1e-3 / wall_diag:.5f}  (per-second min {min(rtf_values):.4f})')
-        print(f'  late ticks: {late} of {steps} steps = {100.0 * late / max(steps, 1):.3f} %')
-        print(f'  CPU of vehicle_node (own process time, /proc): '
-              f'{100.0 * (c1 - c0) / (w1 - w0):.1f} % of one core; node-reported mean '
+              f'{rtf:.5f}  (per-second min {min(rtf_values):.4f})')
+        print(f'  late ticks (started after their period): {late} of {steps} = {late_pct:.3f} %')
+        print(f'  CPU of vehicle_node (own process time, /proc): {cpu:.1f} % of one core; '
+              f'node-reported mean '
               f'{sum(float(d["cpu_percent_of_one_core"]) for d in mine[1:]) / (len(mine) - 1):.1f} %')
         per_thread = sorted(((threads1.get(k, 0.0) - threads0.get(k, 0.0), k) for k in threads1),
                             reverse=True)
         print('  CPU by thread (% of one core): ' + ', '.join(
             f'{name} {100.0 * sec / (w1 - w0):.1f}' for sec, name in per_thread if sec > 0))
         for q in ('p50', 'p99', 'max'):
-            vals = [float(d[f'tick_wake_latency_us_{q}']) for d in mine[1:]]
-            print(f'  tick wake-up latency {q} per second, us: median {sorted(vals)[len(vals) // 2]:.1f}, '
-                  f'worst {max(vals):.1f}')
+            vals = sorted(float(d[f'tick_wake_latency_us_{q}']) for d in mine[1:])
+            print(f'  tick wake-up latency {q} per second, us: median {vals[len(vals) // 2]:.1f}, '
+                  f'worst {vals[-1]:.1f}')
         print(f'  wrenches received here: {(n1 - n0) / (w1 - w0):.1f} /s per tyre')
         for key in ('integration', 'messages', 'publishing'):
             vals = [float(d[f'cost_{key}_us_per_step']) for d in mine[1:]]
-            print(f'  cost {key:>11}: {sum(vals) / len(vals):7.2f} us per step')
+            print(f'  cost {key:>11}: {sum(vals) / len(vals):7.2f} us per step (wall time in '
+                  f'the tick)')
+        print(f'  goals: RTF >= 0.999 {"yes" if rtf >= 0.999 else "NO"}, late <= 0.1 % '
+              f'{"yes" if late_pct <= 0.1 else "NO"}, CPU <= 25 % {"yes" if cpu <= 25.0 else "NO"}')
+
+    try:
+        # ---- real time
+        for label, settings in configs:
+            real_time_run(label, settings)
 
         # ---- lockstep
         got = {'n': 0, 'last': 0}

@@ -4,12 +4,14 @@ HCM 4DOF (paper preset) at 20 m/s, dt = 1 ms, on an ISO 8608 class C road (seed 
 machine, then:
 
 * our whole ``simulate_chunks`` pipeline (road evaluation + recurrence + every output column,
-  streamed in chunks) over 1 hour (3.6 M steps), M steps/s and peak RSS;
+  streamed in chunks) over 1 hour (3.6 M steps), M steps/s and peak RSS; and the hour on given
+  input samples (``respond_chunks``);
 * ours and ``scipy.signal.lsim(..., interp=True)`` on the SAME road length (60 s, and 600 s
   unless --quick), same state-space system (A, B, C, D of the 14 dynamic outputs) and same input
   samples [y, y'] per tyre, in the same process, timed in rounds after warm-up runs: both
   rates and their ratio. lsim's time excludes computing its inputs; ours includes the road
-  evaluation and every output column;
+  evaluation and every output column. Also ours on lsim's own input samples
+  (``respond_chunks``, computed beforehand as for lsim): the like-for-like comparison;
 * the largest relative difference ours vs lsim per output column (lsim holds the inputs linearly
   between samples, we hold y with the cubic Hermite of y and y', so they differ by O((w dt)^2)),
   and ours vs our step-by-step reference path (same discretization: rounding only);
@@ -60,6 +62,15 @@ def _consume(model, road, duration: float) -> int:
     from vload_ros.core.batch import simulate_chunks
     n = 0
     for chunk in simulate_chunks(model, road, SPEED, duration, DT):
+        n += len(chunk['t'])
+    return n
+
+
+def _consume_given(model, u) -> int:
+    """Ours on given inputs (respond_chunks): the same inputs lsim gets, no road evaluation."""
+    from vload_ros.core.batch import respond_chunks
+    n = 0
+    for chunk in respond_chunks(model, u, DT):
         n += len(chunk['t'])
     return n
 
@@ -119,6 +130,10 @@ def phase_hour(duration: float, dx: float, repeat: int) -> dict:
     t_road = time.perf_counter() - t0
     rss_before = _rss_mib()
     best, median, cpu, n = _best(lambda: _consume(model, road, duration), repeat, warmup=1)
+    peak_road = _rss_mib()       # before the given inputs (115 MB and their temporaries) exist
+    u = _inputs(model, road, n)
+    g_best, g_median, g_cpu, _ = _best(lambda: _consume_given(model, u), repeat, warmup=1)
+    del u
     # Untimed: how close the tyres came to leaving the road (a lift-off hands over to the
     # Stepper's exact contact events for a while, much slower per step).
     from vload_ros.core.batch import simulate_chunks
@@ -131,7 +146,10 @@ def phase_hour(duration: float, dx: float, repeat: int) -> dict:
             'min_force_ratio': fmin, 'airborne_samples': airborne,
             'road_build_s': t_road, 'best_s': best, 'median_s': median, 'repeat': repeat,
             'rate': n / best / 1e6, 'rate_median': n / median / 1e6, 'rate_cpu': n / cpu / 1e6,
-            'rss_before_mib': rss_before, 'peak_rss_mib': _rss_mib()}
+            'given_rate': n / g_best / 1e6, 'given_rate_median': n / g_median / 1e6,
+            'given_rate_cpu': n / g_cpu / 1e6,
+            'rss_before_mib': rss_before, 'peak_rss_mib': peak_road,
+            'peak_rss_given_mib': _rss_mib()}
 
 
 def phase_memory(duration: float, repeat: int) -> dict:
@@ -169,21 +187,25 @@ def phase_compare(duration: float, repeat: int, step_duration: float, checks: bo
     system = (a, b, c, d)
     for _ in range(WARMUP):
         _consume(model, road, duration)
+        _consume_given(model, u)
     lsim(system, u, t, interp=True)
-    # Rounds of (one untimed + `repeat` timed runs of ours, then `repeat` of lsim), so that both
-    # are sampled over the same minutes of a possibly shared machine while each runs warm.
-    wall = {'ours': [], 'lsim': []}
-    cpu = {'ours': [], 'lsim': []}
+    # Rounds of (one untimed + `repeat` timed runs of ours, the same on given inputs, then
+    # `repeat` of lsim), so that all are sampled over the same minutes of a possibly shared
+    # machine while each runs warm.
+    wall = {'ours': [], 'given': [], 'lsim': []}
+    cpu = {'ours': [], 'given': [], 'lsim': []}
     y_lsim = None
     for _ in range(ROUNDS):
-        for name in ('ours', 'lsim'):
-            for k in range(repeat + (name == 'ours')):
+        for name in ('ours', 'given', 'lsim'):
+            for k in range(repeat + (name != 'lsim')):
                 c0, t0 = time.process_time(), time.perf_counter()
                 if name == 'ours':
                     _consume(model, road, duration)
+                elif name == 'given':
+                    _consume_given(model, u)
                 else:
                     _, y_lsim, _ = lsim(system, u, t, interp=True)
-                if name == 'ours' and k == 0:
+                if name != 'lsim' and k == 0:
                     continue                     # the round's warm-up run
                 wall[name].append(time.perf_counter() - t0)
                 cpu[name].append(time.process_time() - c0)
@@ -198,6 +220,11 @@ def phase_compare(duration: float, repeat: int, step_duration: float, checks: bo
            'ours_rate_cpu': n / cpu_ours / 1e6, 'lsim_rate_cpu': n / cpu_lsim / 1e6,
            'ratio': best_lsim / best_ours, 'ratio_median': med_lsim / med_ours,
            'ratio_cpu': cpu_lsim / cpu_ours, 'peak_rss_mib': _rss_mib()}
+    best_g, med_g, cpu_g = (min(wall['given']), float(np.median(wall['given'])),
+                            min(cpu['given']))
+    out.update({'given_rate': n / best_g / 1e6, 'given_rate_median': n / med_g / 1e6,
+                'given_rate_cpu': n / cpu_g / 1e6, 'given_ratio': best_lsim / best_g,
+                'given_ratio_median': med_lsim / med_g, 'given_ratio_cpu': cpu_lsim / cpu_g})
     if not checks:
         return out
     ours = simulate(model, road, SPEED, duration, DT)
@@ -207,6 +234,16 @@ def phase_compare(duration: float, repeat: int, step_duration: float, checks: bo
         ref = y_lsim[:, j]
         diffs[name] = float(np.max(np.abs(ours[name] - ref)) / np.max(np.abs(ref)))
     worst = max(diffs, key=diffs.get)
+    # Ours on given inputs vs ours on the road (no tyre leaves this road: the same model).
+    from vload_ros.core.batch import respond_chunks
+    given_diff, pos = 0.0, 0
+    for chunk in respond_chunks(model, u, DT):
+        m = len(chunk['t'])
+        for name in names:
+            given_diff = max(given_diff, float(np.max(np.abs(chunk[name]
+                                                             - ours[name][pos:pos + m]))))
+        pos += m
+    out['given_vs_road_max_abs'] = given_diff
     # Ours vs the step-by-step reference path (same discretization).
     fast = simulate(model, road, SPEED, step_duration, DT)
     step = simulate(model, road, SPEED, step_duration, DT, method='step')
@@ -398,6 +435,13 @@ def _print_compare(cmp_: dict) -> None:
           f'(best; median {cmp_["lsim_rate_median"]:.3f}; cpu {cmp_["lsim_rate_cpu"]:.3f})')
     print(f'  ratio ours / lsim: {cmp_["ratio"]:.1f}x best vs best (median vs median '
           f'{cmp_["ratio_median"]:.1f}x, cpu {cmp_["ratio_cpu"]:.1f}x)')
+    print(f'  ours on lsim\'s input samples, respond_chunks (recurrence + columns): '
+          f'{cmp_["given_rate"]:.2f} M steps/s (best; median {cmp_["given_rate_median"]:.2f}; '
+          f'cpu {cmp_["given_rate_cpu"]:.2f}); ratio to lsim {cmp_["given_ratio"]:.1f}x best vs '
+          f'best (median {cmp_["given_ratio_median"]:.1f}x, cpu {cmp_["given_ratio_cpu"]:.1f}x)')
+    if 'given_vs_road_max_abs' in cmp_:
+        print(f'  max |difference| of the 14 dynamic columns, given inputs vs road run: '
+              f'{cmp_["given_vs_road_max_abs"]:.3g}')
 
 
 def main() -> int:
@@ -459,6 +503,10 @@ def main() -> int:
     print(f'  {hour["rate"]:.2f} M steps/s (best of {repeat}, {hour["best_s"]:.3f} s; median '
           f'{hour["rate_median"]:.2f}; cpu {hour["rate_cpu"]:.2f}); '
           f'{hour["rate"] / cmp_["lsim_rate"]:.1f}x the 60 s lsim rate above')
+    print(f'  on given inputs (respond_chunks, the same samples computed beforehand): '
+          f'{hour["given_rate"]:.2f} M steps/s (best; median {hour["given_rate_median"]:.2f}; '
+          f'cpu {hour["given_rate_cpu"]:.2f}); peak RSS then {hour["peak_rss_given_mib"]:.0f} MiB '
+          f'(the 3.6 M input samples and the temporaries that computed them)')
     print(f'  peak RSS {hour["peak_rss_mib"]:.0f} MiB (before the runs '
           f'{hour["rss_before_mib"]:.0f} MiB); smallest tyre force {hour["min_force_ratio"]:.2f} '
           f'x static, {hour["airborne_samples"]} tyre samples off the road')
@@ -493,13 +541,18 @@ def main() -> int:
         total_ns = sum(st['ns_per_step'].values())
         print(f'  {"sum":20s} {total_ns:6.1f}  -> {1e3 / total_ns:.1f} M steps/s per core')
         print()
+    def yes(ok):
+        return 'yes' if ok else 'NO'
     for c in (cmp_, long_):
         if c is not None:
-            print(f'goal >= 50x lsim, same run, {c["duration"]:g} s: '
-                  f'{"yes" if c["ratio"] >= 50.0 else "NO"} ({c["ratio"]:.1f}x wall, '
-                  f'{c["ratio_cpu"]:.1f}x cpu)')
-    print(f'goal >= 13 M steps/s over {duration:g} s: {"yes" if hour["rate"] >= 13.0 else "NO"} '
-          f'({hour["rate"]:.2f} wall, {hour["rate_cpu"]:.2f} cpu)')
+            print(f'goal >= 50x lsim, same run, {c["duration"]:g} s: road pipeline '
+                  f'{yes(c["ratio"] >= 50.0)} ({c["ratio"]:.1f}x wall, {c["ratio_cpu"]:.1f}x cpu); '
+                  f'on lsim\'s inputs {yes(c["given_ratio"] >= 50.0)} ({c["given_ratio"]:.1f}x '
+                  f'wall, {c["given_ratio_cpu"]:.1f}x cpu)')
+    print(f'goal >= 13 M steps/s over {duration:g} s: road pipeline {yes(hour["rate"] >= 13.0)} '
+          f'({hour["rate"]:.2f} wall, {hour["rate_cpu"]:.2f} cpu); given inputs '
+          f'{yes(hour["given_rate"] >= 13.0)} ({hour["given_rate"]:.2f} wall, '
+          f'{hour["given_rate_cpu"]:.2f} cpu)')
     return 0
 
 

@@ -248,3 +248,43 @@ def test_a_later_run_reuses_the_released_arrays_of_an_earlier_one(rough_road, mo
     for a, b in zip(first, again):                       # kept chunks untouched by the rerun
         for name in output_columns(model):
             np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+
+
+@pytest.mark.parametrize('kind', ('hcm4', 'qcm', 'static'))
+def test_given_inputs_equal_the_road_run_bit_for_bit(kind, rough_road):
+    # respond_chunks takes the tyre inputs [y, y'] as arrays (no road): fed the inputs the
+    # engine evaluates on a road, it gives that run's numbers exactly (bonded tyres).
+    from vload_ros.core.batch import respond_chunks
+    model = build_model(kind)
+    n = int(math.floor(DURATION / DT + 1e-9)) + 1
+    t = np.arange(n) * DT
+    wx = (t * SPEED + START_X)[:, None] + np.asarray(model.wheel_offsets)[None, :]
+    y, ydot = rough_road.elevation(wx), SPEED * rough_road.slope(wx)
+    ref = {k: np.concatenate(v) for k, v in _collect(simulate_chunks(
+        model, rough_road, SPEED, DURATION, DT, START_X, chunk_steps=700, unilateral=False)).items()}
+    got = {k: np.concatenate(v) for k, v in _collect(respond_chunks(
+        model, np.hstack([y, ydot]), DT, chunk_steps=700)).items()}
+    assert set(got) == set(ref) - {f'x_{w}' for w in model.wheel_names}
+    for name in got:
+        np.testing.assert_array_equal(got[name], ref[name], err_msg=name)
+
+
+def _collect(chunks):
+    out = {}
+    for chunk in chunks:
+        for k, v in chunk.items():
+            out.setdefault(k, []).append(v.copy())
+    return out
+
+
+def test_given_inputs_are_checked():
+    from vload_ros.core.batch import respond_chunks
+    model = build_model('hcm4')
+    for inputs, needle in [(np.zeros((10, 3)), 'shape'), (np.zeros(10), 'shape'),
+                           (np.zeros((0, 4)), 'shape'), (np.full((10, 4), np.nan), 'finite')]:
+        with pytest.raises(ValueError, match=needle):
+            next(respond_chunks(model, inputs, DT))
+    # A single sample is the state at rest.
+    qcm = build_model('qcm')
+    (chunk,) = respond_chunks(qcm, np.zeros((1, 2)), DT)
+    assert chunk['F_wheel'][0] == qcm.static_loads[0] and chunk['x_s'][0] == 0.0

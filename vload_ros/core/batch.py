@@ -509,6 +509,33 @@ def simulate_chunks(model: VehicleModel, road, speed: float, duration: float, dt
                             _block_plan(d), unilateral)
 
 
+def respond_chunks(model: VehicleModel, inputs, dt: float, chunk_steps: int = 1 << 16
+                   ) -> Iterator[dict[str, np.ndarray]]:
+    """The linear model's response to given tyre inputs, in chunks (as ``simulate_chunks``).
+
+    ``inputs`` (samples, 2 wheels): ``[y per tyre, y' per tyre]`` at t = k dt, k = 0 ..
+    samples - 1, i.e. the road elevation under each tyre (m) and its time derivative (m/s), in
+    the layout ``scipy.signal.lsim`` takes (e.g. measured, or resampled from another code). The
+    model starts at rest (static equilibrium) with the tyres bonded to the road (as
+    ``unilateral=False``: without a road there is no contact geometry to locate a lift-off in).
+    Columns as ``simulate_chunks`` gives them, without the chainages ``x_<wheel>``. Same exact
+    discretization and engine: the numbers equal ``simulate_chunks`` on a road with these inputs.
+    """
+    d = discretize(model, dt)
+    w = model.n_wheels
+    inputs = np.asarray(inputs, dtype=np.float64)
+    if inputs.ndim != 2 or inputs.shape[1] != 2 * w or inputs.shape[0] < 1:
+        raise ValueError(f'inputs must have shape (samples >= 1, {2 * w}: y and ydot per wheel), '
+                         f'got {inputs.shape}')
+    if not np.all(np.isfinite(inputs)):
+        raise ValueError('inputs y (m) and ydot (m/s) must be finite')
+    chunk_steps = int(chunk_steps)
+    if chunk_steps < 1:
+        raise ValueError(f'chunk_steps must be >= 1, got {chunk_steps!r}')
+    yield from _chunks_fast(model, None, 0.0, d, 0.0, inputs.shape[0] - 1, chunk_steps,
+                            _block_plan(d), unilateral=False, given=inputs)
+
+
 class _Recycler:
     """Arrays of earlier chunks that the consumer has released, for reuse.
 
@@ -587,30 +614,40 @@ _RELEASED_REFS = _baseline_refs()
 
 
 def _chunk_inputs(evaluate, speed: float, dt: float, start_x: float, offsets,
-                  plan: _BlockPlan, first: int, t, wx, su, x, front) -> None:
+                  plan: _BlockPlan, first: int, t, wx, su, x, front, given=None) -> None:
     """Time, tyre chainages, road inputs [y, y'] and the block matrix (inputs part) of a chunk.
 
     Fills t (rows,), wx (w, rows), the last nu rows of su (ns + nu, rows), whose first ns rows are
-    left for the states, and the inputs part of x (nb, K); ``front`` (rows,) is scratch.
+    left for the states, and the inputs part of x (nb, K); ``front`` (rows,) is scratch. With
+    ``given`` (the inputs [y, y'] per sample, (n, nu)) they are copied from it instead of
+    evaluated on a road (no chainage: wx is left as it is); rows past its end hold its last
+    sample (they only feed states after the run's end).
     """
     L, ns, nu, w = plan.L, plan.ns, plan.nu, len(offsets)
     nb, rows = x.shape[0], t.shape[0]
     np.multiply(np.arange(first, first + rows), dt, out=t)
-    # Chainages exactly as the Stepper computes them: start_x + v (k dt), + offset per tyre.
-    np.multiply(t, speed, out=front)
-    front += start_x
-    for j, off in enumerate(offsets):
-        np.add(front, off, out=wx[j])
-    for r0 in range(0, rows, _ROAD_ROWS):
-        r1 = min(r0 + _ROAD_ROWS, rows)
-        slope = evaluate(wx[:, r0:r1], su[ns:ns + w, r0:r1])
-        np.multiply(slope, speed, out=su[ns + w:, r0:r1])
+    if given is not None:
+        last = min(first + rows, given.shape[0])
+        su[ns:, :last - first] = given[first:last].T
+        if last - first < rows:
+            su[ns:, last - first:] = given[last - 1:last].T
+    else:
+        # Chainages exactly as the Stepper computes them: start_x + v (k dt), + offset per tyre.
+        np.multiply(t, speed, out=front)
+        front += start_x
+        for j, off in enumerate(offsets):
+            np.add(front, off, out=wx[j])
+        for r0 in range(0, rows, _ROAD_ROWS):
+            r1 = min(r0 + _ROAD_ROWS, rows)
+            slope = evaluate(wx[:, r0:r1], su[ns:ns + w, r0:r1])
+            np.multiply(slope, speed, out=su[ns + w:, r0:r1])
     if ns:
         np.copyto(x[:, :nu * L].reshape(nb, nu, L),
                   su[ns:].reshape(nu, nb, L).transpose(1, 0, 2))
 
 
-def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan, unilateral=True):
+def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan, unilateral=True,
+                 given=None):
     n, w = model.n_dof, model.n_wheels
     L, ns, nu = plan.L, plan.ns, plan.nu
     outmap = OutputMap(model)
@@ -622,7 +659,7 @@ def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan, uni
     total = n_steps + 1
     gemm_blocks = max(1, _GEMM_STEPS // L)
     recycler = _Recycler()
-    evaluate = _road_evaluator(road, recycler.scratch)
+    evaluate = None if given is not None else _road_evaluator(road, recycler.scratch)
     # Not part of the output, reused from chunk to chunk (and run to run): the block matrix and
     # a chainage row.
     nb_max = min(chunk_steps + 1, total) // L + 1
@@ -643,7 +680,7 @@ def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan, uni
         t, wx, su, alg, ftot, cbool = recycler.take(specs)
         x = xbuf[:nb]
         _chunk_inputs(evaluate, speed, d.dt, start_x, offsets, plan, first, t, wx, su, x,
-                      front_buf[:rows])
+                      front_buf[:rows], given)
         if ns:
             _block_states(plan, x, state)
             states = su[:ns].reshape(ns, nb, L)
@@ -675,7 +712,8 @@ def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan, uni
             cols[f'{dof}_dot'] = su[n + i, skip:lift]
             cols[f'{dof}_ddot'] = alg[i, skip:lift]
         for j, wheel in enumerate(model.wheel_names):
-            cols[f'x_{wheel}'] = wx[j, skip:lift]
+            if given is None:
+                cols[f'x_{wheel}'] = wx[j, skip:lift]
             cols[f'y_{wheel}'] = su[ns + j, skip:lift]
             cols[f'F_{wheel}'] = ftot[j, skip:lift]
             cols[f'Fdyn_{wheel}'] = alg[n + j, skip:lift]

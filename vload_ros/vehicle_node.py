@@ -204,8 +204,12 @@ class VehicleNode(Node):
                 target=self._run_ticker,
                 args=(values['tick_cpu'], values['tick_priority']),
                 name='vehicle_node_ticks', daemon=True)
-        self.create_timer(1.0, self._publish_diagnostics, clock=rclpy.clock.Clock(
-            clock_type=rclpy.clock.ClockType.STEADY_TIME))
+        if sim_time:
+            self.create_timer(1.0, self._publish_diagnostics, clock=rclpy.clock.Clock(
+                clock_type=rclpy.clock.ClockType.STEADY_TIME))
+        # Real time: the tick thread publishes the diagnostics itself, right after a tick. From
+        # the executor's thread their ~0.5 ms of Python (message building, conversion) would hold
+        # the lock and the GIL just when a tick wakes, once a second: a late tick every second.
         self.get_logger().info(
             f'{self.model.kind} vehicle, wheels {", ".join(self.model.wheel_names)}, '
             f'static loads {", ".join(f"{f:.1f}" for f in self.model.static_loads)} N, '
@@ -241,6 +245,7 @@ class VehicleNode(Node):
         # cadence, so ticks and step boundaries never drift apart.
         now = time.time_ns
         period_ns = self._steps_per_tick * self._scheduler.dt_ns
+        next_diagnostics = time.monotonic() + 1.0
         while not self._stop.is_set():
             target = self._next_tick_ns(period_ns, now())
             delay = target - now()
@@ -254,6 +259,10 @@ class VehicleNode(Node):
                 break
             try:
                 self._on_tick(now(), target)
+                if time.monotonic() >= next_diagnostics:
+                    # Steady 1 Hz (a second missed in a stall is not made up).
+                    next_diagnostics = max(next_diagnostics + 1.0, time.monotonic() + 0.5)
+                    self._publish_diagnostics()
             except Exception as exc:  # noqa: BLE001 - the ticker must survive and say why
                 if self.context.ok():
                     self.get_logger().error(f'tick failed: {exc!r}', throttle_duration_sec=5.0)

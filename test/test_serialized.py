@@ -128,3 +128,22 @@ def test_packer_equals_patched_template():
     with pytest.raises(ValueError, match='message order'):
         MessageTemplate(PointStamped(), [lambda m, v: setattr(m.point, 'z', v),
                                          lambda m, v: setattr(m.point, 'x', v)]).packer()
+
+
+def test_diagnostic_array_bytes_decode_to_the_message():
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    from vload_ros.ros.serialized import diagnostic_array_cdr
+    # Strings of every length mod 4 (CDR alignment), empty ones, non-ASCII, several statuses.
+    statuses = [(1, '/ns/vehicle_node: vehicle', 'waiting for road/profile', 'hcm4',
+                 [('k' * n, 'v' * (7 - n % 8)) for n in range(9)] + [('', ''), ('µ', 'Ω1')]),
+                (0, '', '', '', []), (2, 'abc', 'd', 'ef', [('x', '1.000')])]
+    data = diagnostic_array_cdr(1234, 999_999_999, 'frame', statuses)
+    msg = deserialize_message(data, DiagnosticArray)
+    want = DiagnosticArray()
+    want.header.stamp.sec, want.header.stamp.nanosec = 1234, 999_999_999
+    want.header.frame_id = 'frame'
+    want.status = [DiagnosticStatus(level=bytes([lv]), name=n, message=m, hardware_id=h,
+                                    values=[KeyValue(key=k, value=v) for k, v in kv])
+                   for lv, n, m, h, kv in statuses]
+    assert msg == want
+    assert len(data) == len(serialize_message(want))

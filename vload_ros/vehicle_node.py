@@ -41,6 +41,7 @@ from .ros.node_main import run_node
 from .ros.parameters import ParameterBinding, ParamTable, declare_all
 from .ros.vehicle_config import (NODE_SPECS, STRUCTURE_SPECS, build_footprint, build_runtime,
                                  vehicle_overrides, vehicle_specs)
+from .ros.serialized import diagnostic_array_cdr
 from .ros.vehicle_messages import FootprintCloud, VehicleMessages
 
 ROAD_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
@@ -162,6 +163,8 @@ class VehicleNode(Node):
         self._publish_bodies = [publish_bytes(p) for p in self._body_pubs]
         self._publish_footprint = publish_bytes(self._footprint_pub)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', BODY_QOS)
+        self._publish_diag = publish_bytes(self._diag_pub)
+        self._diag_name = f'{self.get_fully_qualified_name()}: vehicle'
         self._footprint = FootprintCloud(
             build_footprint(values), self.model.n_wheels, values['footprint.points'],
             values['footprint.points'], values['road_frame'], self.track_y)
@@ -440,10 +443,22 @@ class VehicleNode(Node):
     # -- diagnostics -----------------------------------------------------------------------
     def _publish_diagnostics(self) -> None:
         with self._lock:
-            msg = self._diagnostics()
-        self._diag_pub.publish(msg)
+            status = self._diagnostic_status()
+        sec, nanosec = divmod(self.get_clock().now().nanoseconds, 1_000_000_000)
+        self._publish_diag(diagnostic_array_cdr(sec, nanosec, '', [status]))
 
     def _diagnostics(self) -> DiagnosticArray:
+        """The diagnostics as a message (what ``_publish_diagnostics`` publishes as bytes)."""
+        level, name, message, hardware_id, values = self._diagnostic_status()
+        status = DiagnosticStatus(level=bytes([level]), name=name, message=message,
+                                  hardware_id=hardware_id,
+                                  values=[KeyValue(key=k, value=v) for k, v in values])
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        return msg
+
+    def _diagnostic_status(self):
+        """(level, name, message, hardware_id, [(key, value)]) since the last diagnostics."""
         now = time.monotonic()
         cpu = time.process_time()
         last_wall, last_sim, last_steps, last_cpu = self._diag_last
@@ -457,19 +472,17 @@ class VehicleNode(Node):
         integ, build, publish, n_cost = self._cost
         self._cost = [0.0, 0.0, 0.0, 0]
         per_step = 1e6 / n_cost if n_cost else 0.0
-        status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: vehicle',
-                                  hardware_id=self.model.kind)
         if self._stepper is None:
-            status.level, status.message = DiagnosticStatus.WARN, 'waiting for road/profile'
+            level, message = DiagnosticStatus.WARN, 'waiting for road/profile'
             left = float('nan')
         else:
             left = self._road.x_end - self._stepper.front_x()
             if self._stopped:
-                status.level, status.message = DiagnosticStatus.WARN, 'stopped at end of road'
+                level, message = DiagnosticStatus.WARN, 'stopped at end of road'
             elif self._scheduler.skipped_steps:
-                status.level, status.message = DiagnosticStatus.WARN, 'steps skipped (stall)'
+                level, message = DiagnosticStatus.WARN, 'steps skipped (stall)'
             else:
-                status.level, status.message = DiagnosticStatus.OK, 'running'
+                level, message = DiagnosticStatus.OK, 'running'
         ticks = max(self._scheduler.ticks, 1)
         latencies, self._wake_latencies = self._wake_latencies, []
         # Counted by the Stepper at the located instants, so flights between samples count too.
@@ -505,10 +518,7 @@ class VehicleNode(Node):
                 values[f'tick_wake_latency_us_{name}'] = f'{value_ns * 1e-3:.1f}'
         for j, wheel in enumerate(self.model.wheel_names):
             values[f'lift_offs_{wheel}'] = str(lift_offs[j])
-        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        return msg
+        return (level[0], self._diag_name, message, self.model.kind, list(values.items()))
 
 
 def main(args=None) -> int:

@@ -119,3 +119,39 @@ class MessageTemplate:
     def bytes(self) -> bytes:
         """The message as CDR bytes, ready for ``Publisher.publish``."""
         return bytes(self.buffer)
+
+
+def _cdr_string(out: bytearray, text: str) -> None:
+    # CDR string: uint32 length including the NUL, 4-aligned (offsets from the payload start,
+    # after the 4-byte encapsulation header), then the UTF-8 bytes and the NUL.
+    data = text.encode()
+    out.extend(b'\0' * (-(len(out) - 4) % 4))
+    out.extend(struct.pack('<I', len(data) + 1))
+    out.extend(data)
+    out.append(0)
+
+
+def diagnostic_array_cdr(sec: int, nanosec: int, frame_id: str, statuses) -> bytes:
+    """CDR bytes of a ``diagnostic_msgs/DiagnosticArray`` (publish them as they are).
+
+    ``statuses``: (level, name, message, hardware_id, [(key, value), ...]) per status. Building
+    the bytes directly costs a fraction of constructing the message objects and having rclpy
+    convert them (a status of ~25 key/values: ~0.4 ms of Python on the benchmark VM, inside the
+    real-time tick thread); a test checks that rclpy decodes them to the same message.
+    """
+    out = bytearray(b'\x00\x01\x00\x00')          # CDR little endian, no options
+    out.extend(struct.pack('<iI', sec, nanosec))
+    _cdr_string(out, frame_id)
+    out.extend(b'\0' * (-(len(out) - 4) % 4))
+    out.extend(struct.pack('<I', len(statuses)))
+    for level, name, message, hardware_id, values in statuses:
+        out.append(level & 0xFF)
+        _cdr_string(out, name)
+        _cdr_string(out, message)
+        _cdr_string(out, hardware_id)
+        out.extend(b'\0' * (-(len(out) - 4) % 4))
+        out.extend(struct.pack('<I', len(values)))
+        for key, value in values:
+            _cdr_string(out, key)
+            _cdr_string(out, value)
+    return bytes(out)

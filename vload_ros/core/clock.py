@@ -53,8 +53,8 @@ class StepScheduler:
         self.max_steps_per_tick = int(max_steps_per_tick)
         self.max_lag_ns = int(max_lag_ns)
         self.late_threshold = int(late_threshold)
-        # A wall-clock run puts its step boundaries half a step before its ticks, so timer jitter
-        # below dt/2 never makes a tick run 0 or 2 steps; lockstep with /clock uses 0.
+        # The origin is start_offset_ns before the first tick's clock reading (vehicle_node uses
+        # 0 and aims its real-time ticks just after the step boundaries instead).
         self.start_offset_ns = int(start_offset_ns)
         self.origin_ns: int | None = None
         self.skipped_since_origin = 0

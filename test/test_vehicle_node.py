@@ -318,3 +318,23 @@ def test_lift_off_over_a_bump_counted_and_never_pulling(make_node, ros_executor)
     fz = np.array([m.wrench.force.z for m in wrenches.msgs])
     assert np.all(fz <= 0.0)              # the tyre pushes on the road or is in the air
     assert np.any(fz == 0.0)              # it was in the air
+
+
+def test_refused_real_time_tuning_is_a_warning_and_the_node_runs(make_node, ros_executor, road,
+                                                                monkeypatch):
+    # Without the privileges (no CAP_SYS_NICE, no write access to /dev/cpu_dma_latency) the
+    # tuning parameters are warnings: the node ticks and publishes as without them.
+    from vload_ros import vehicle_node
+
+    def refuse(*args, **kwargs):
+        raise PermissionError(1, 'Operation not permitted')
+    monkeypatch.setattr(vehicle_node.os, 'sched_setscheduler', refuse)
+    monkeypatch.setattr(vehicle_node.os, 'open', refuse)
+    helper = make_node('test_helper')
+    source = RoadSource(helper)
+    wrenches = Recorder(helper, WrenchStamped, 'contact/wheel/wrench')
+    node = vehicle(make_node, ('model', 'qcm'), ('tick_priority', 20), ('cpu_dma_latency', 0))
+    assert node._pm_qos is None
+    source.publish(road, 1)
+    assert spin_until(ros_executor, lambda: len(wrenches.msgs) > 50, timeout_s=10)
+    assert np.all(np.diff([stamp_ns(m) for m in wrenches.msgs]) == MS)

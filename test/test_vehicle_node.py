@@ -338,3 +338,31 @@ def test_refused_real_time_tuning_is_a_warning_and_the_node_runs(make_node, ros_
     source.publish(road, 1)
     assert spin_until(ros_executor, lambda: len(wrenches.msgs) > 50, timeout_s=10)
     assert np.all(np.diff([stamp_ns(m) for m in wrenches.msgs]) == MS)
+
+
+def test_a_failing_tick_is_logged_and_retried_a_period_later(make_node, ros_executor, road):
+    helper = make_node('test_helper')
+    source = RoadSource(helper)
+    wrenches = Recorder(helper, WrenchStamped, 'contact/wheel/wrench')
+    node = vehicle(make_node, ('model', 'qcm'))
+    calls = []
+    real_tick = node._tick
+
+    def failing_tick(now_ns):
+        # Once the vehicle runs, 30 ticks fail: the clock moves on while the model does not.
+        calls.append(now_ns)
+        running = node._scheduler.steps_done > 5
+        if running and len(calls) < 200 and not failing_tick.failed_enough:
+            failing_tick.failures.append(now_ns)
+            failing_tick.failed_enough = len(failing_tick.failures) >= 30
+            raise RuntimeError('injected')
+        real_tick(now_ns)
+    failing_tick.failures, failing_tick.failed_enough = [], False
+    node._tick = failing_tick
+    source.publish(road, 1)
+    assert spin_until(ros_executor,
+                      lambda: failing_tick.failed_enough and len(wrenches.msgs) > 50,
+                      timeout_s=10)
+    # The 30 failures took about 30 periods (1 ms each), not a busy loop of retries.
+    assert np.median(np.diff(failing_tick.failures)) >= 0.5 * MS
+    assert np.all(np.diff([stamp_ns(m) for m in wrenches.msgs]) == MS)

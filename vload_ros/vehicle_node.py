@@ -269,6 +269,9 @@ class VehicleNode(Node):
             except Exception as exc:  # noqa: BLE001 - the ticker must survive and say why
                 if self.context.ok():
                     self.get_logger().error(f'tick failed: {exc!r}', throttle_duration_sec=5.0)
+                # A tick that fails before its steps leaves its target in the past: wait a
+                # period rather than retrying at once, over and over.
+                time.sleep(period_ns * 1e-9)
 
     def _next_tick_ns(self, period_ns: int, now_ns: int) -> int:
         """System time (ns) of the next real-time tick: just after its last step is due.

@@ -15,7 +15,7 @@
     track_y: 0.0
     # integration step (fixed) [s] (read-only)
     dt: 0.001
-    # tick rate, rounded to a whole number of steps per tick; loads are published for every step, body topics once per tick [Hz] (read-only)
+    # tick rate, rounded to a whole number of steps per tick (real time: at most max_steps_per_tick); loads are published for every step, body topics once per tick [Hz] (read-only)
     publish_rate: 1000.0
     # CPU core the real-time tick thread is pinned to (-1: not pinned); a pinned thread wakes with warmer caches [-] (read-only)
     tick_cpu: -1

@@ -185,6 +185,13 @@ def test_invalid_vehicle_override_fails_at_start_with_reason(make_node):
         vehicle(make_node, ('model', 'qcm'), ('vehicle.k_u', -5.0))
 
 
+def test_publish_rate_too_low_for_max_steps_per_tick_fails_at_start(make_node):
+    # 2 Hz at 1 ms: 500 steps per tick, more than the 200 a tick may run.
+    with pytest.raises(ValueError, match='publish_rate 2 Hz .* 500 steps per tick'):
+        vehicle(make_node, ('model', 'qcm'), ('publish_rate', 2.0))
+    vehicle(make_node, ('model', 'qcm'), ('publish_rate', 2.0), ('max_steps_per_tick', 500))
+
+
 def test_two_vehicles_two_namespaces_one_road(make_node, ros_executor):
     helper = make_node('test_helper')
     source = RoadSource(helper, namespace='/')

@@ -129,6 +129,11 @@ class VehicleNode(Node):
         # Real time: a tick every whole number of steps, just after the last of them is due (a
         # tick's work never waits for its own deadline); lockstep: whatever /clock advanced.
         self._steps_per_tick = max(1, round(1.0 / (values['publish_rate'] * self.dt)))
+        if not sim_time and self._steps_per_tick > values['max_steps_per_tick']:
+            raise ValueError(
+                f"publish_rate {values['publish_rate']:g} Hz at dt {self.dt:g} s needs "
+                f"{self._steps_per_tick} steps per tick, more than max_steps_per_tick "
+                f"{values['max_steps_per_tick']}: raise publish_rate (Hz) or max_steps_per_tick")
         self._scheduler = StepScheduler(
             dt_ns, values['max_steps_per_tick'], round(values['max_lag'] * 1e9),
             # "Late" (a missed tick period: a tick that found more than its steps due) only means

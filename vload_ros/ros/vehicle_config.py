@@ -26,8 +26,9 @@ NODE_SPECS = (
     ParamSpec('track_y', 0.0, 'lateral position of the wheel track on the road', 'm',
               (-100.0, 100.0), read_only=True),
     ParamSpec('dt', 0.001, 'integration step (fixed)', 's', (1.0e-5, 0.1), read_only=True),
-    ParamSpec('publish_rate', 1000.0, 'tick rate, rounded to a whole number of steps per tick; '
-              'loads are published for every step, body topics once per tick', 'Hz',
+    ParamSpec('publish_rate', 1000.0, 'tick rate, rounded to a whole number of steps per tick '
+              '(real time: at most max_steps_per_tick); loads are published for every step, '
+              'body topics once per tick', 'Hz',
               (1.0, 10000.0), read_only=True),
     ParamSpec('tick_cpu', -1, 'CPU core the real-time tick thread is pinned to (-1: not pinned); '
               'a pinned thread wakes with warmer caches', '-', (-1, 1023), read_only=True),

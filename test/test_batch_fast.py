@@ -190,6 +190,9 @@ def test_guard_falls_back_if_the_road_interpolation_changes(monkeypatch, rough_r
     assert batch._profile_fast_ok()
     original = RoadProfile.elevation
     monkeypatch.setattr(RoadProfile, 'elevation', lambda self, x: original(self, x) * (1 + 1e-15))
+    # (the Stepper's one-lookup scalar path changes with it, as it would with road.py)
+    monkeypatch.setattr(RoadProfile, 'elevation_slope1',
+                        lambda self, x: (self.elevation(x), self.slope(x)))
     assert not batch._profile_eval_matches(road)
     assert not batch._profile_fast_ok()
     model = build_model('qcm')

@@ -86,6 +86,26 @@ def test_scalar_small_and_large_array_paths_agree():
     assert np.isnan(p.elevation(np.full(20, np.nan))).all()
 
 
+def test_one_lookup_scalar_path_equals_elevation_and_slope_bit_for_bit():
+    from vload_ros.core.periodic import PeriodicRoad
+    rng = np.random.default_rng(3)
+    p = R.RoadProfile(-2.0, 0.05, rng.normal(size=500))
+    grid = -2.0 + 0.05 * np.arange(500)
+    xs = np.concatenate([rng.uniform(-5.0, 30.0, 2000), grid, [p.x_start, p.x_end, -1e9, 1e9]])
+    for x in xs.tolist():
+        assert p.elevation_slope1(x) == (p.elevation(x), p.slope(x)), x
+    y, s = p.elevation_slope1(math.nan)
+    assert math.isnan(y) and math.isnan(s)
+    wrapped = PeriodicRoad(p)
+    for x in rng.uniform(-100.0, 100.0, 500).tolist():
+        assert wrapped.elevation_slope1(x) == (wrapped.elevation(x), wrapped.slope(x)), x
+    # A base road without it: the periodic road has none either (the Stepper then calls the two).
+    class TwoMethodRoad:
+        x_start, x_end = 0.0, 10.0
+        elevation = slope = staticmethod(lambda x: 0.0)
+    assert not hasattr(PeriodicRoad(TwoMethodRoad()), 'elevation_slope1')
+
+
 def test_profile_data_is_read_only_and_copied():
     z = np.zeros(5)
     p = R.RoadProfile(0.0, 1.0, z)

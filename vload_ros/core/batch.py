@@ -370,10 +370,10 @@ def _profile_eval(road: RoadProfile, x: np.ndarray, y_out: np.ndarray,
     a = int(lo)
     b = int(hi)
     u -= a
-    # modf: t = u - trunc(u) = u - floor(u) for u >= 0, exact (the road's t), in one pass.
-    t, fl = np.modf(u, out=(u, scratch('road_fl', shape)))
-    idx = scratch('road_idx', shape, np.intp)
-    np.copyto(idx, fl, casting='unsafe')
+    fl = np.floor(u, out=scratch('road_fl', shape))
+    t = u
+    t -= fl
+    idx = fl.astype(np.intp)
     m = _node_slopes(z, a, b + 1)
     z0 = z[a:b + 1]
     m0 = m[:-1]

@@ -24,6 +24,11 @@ class PeriodicRoad:
         self.x_start = -math.inf
         self.x_end = math.inf
         self._x0 = float(base.x_start)
+        # (elevation, slope) at one chainage from one lookup, where the base road offers it
+        # (the Stepper's per-step path looks for elevation_slope1).
+        self._base_elevation_slope1 = getattr(base, 'elevation_slope1', None)
+        if self._base_elevation_slope1 is not None:
+            self.elevation_slope1 = self._elevation_slope1
 
     def _wrap(self, x):
         if isinstance(x, float):
@@ -37,3 +42,6 @@ class PeriodicRoad:
     def slope(self, x):
         """Slope dz/dx (-) at chainage x (m) of the periodic road."""
         return self.base.slope(self._wrap(x))
+
+    def _elevation_slope1(self, x: float) -> tuple[float, float]:
+        return self._base_elevation_slope1(self._wrap(float(x)))

@@ -335,6 +335,26 @@ class RoadProfile:
             return 0.0
         return math.nan
 
+    def elevation_slope1(self, x: float) -> tuple[float, float]:
+        """(elevation (m), slope (-)) at one float chainage x (m): both from one interval lookup.
+
+        Bit for bit ``(elevation(x), slope(x))``: the same operations inside the grid, the two
+        methods themselves at its ends and outside. The integrators' per-step path.
+        """
+        u = (x - self._x0) * self._inv_dx
+        if 0.0 < u < self._n - 1:
+            i = int(u)
+            t = u - i
+            z0 = self._zi(i)
+            m0 = self._mi(i)
+            m1 = self._mi(i + 1)
+            d = self._zi(i + 1) - z0
+            c2 = 3.0 * d - 2.0 * m0 - m1
+            c3 = m0 + m1 - 2.0 * d
+            return (z0 + t * (m0 + t * (c2 + t * c3)),
+                    (m0 + t * (2.0 * c2 + 3.0 * t * c3)) * self._inv_dx)
+        return self._elevation1(x), self._slope1(x)
+
     def elevation(self, x: ArrayLike) -> np.ndarray:
         """Return the elevation z (m) at chainage x (m); a float for a scalar x."""
         if _is_scalar(x):

@@ -281,10 +281,29 @@ class Stepper:
         # path bit for bit and carries no round-off drift over hours.
         return self._ref_x + self._speed * ((step - self._ref_step) * self.dt)
 
+    @property
+    def road(self):
+        """The road driven (``set_road`` changes it)."""
+        return self._road
+
+    @road.setter
+    def road(self, road) -> None:
+        self._road = road
+        # Elevation and slope from one lookup where the road offers it (RoadProfile and its
+        # periodic continuation; the same numbers as the two methods, bit for bit).
+        self._elevation_slope1 = getattr(road, 'elevation_slope1', None)
+
     def _eval_road(self, out: np.ndarray, front_x: float) -> None:
         # Scalar calls: a road evaluates one Python float faster than a small array.
-        elevation, slope = self.road.elevation, self.road.slope
         speed, w = self._speed, len(self._offset_list)
+        both = self._elevation_slope1
+        if both is not None:
+            for j, offset in enumerate(self._offset_list):
+                y, s = both(front_x + offset)
+                out[j] = y
+                out[w + j] = speed * s
+            return
+        elevation, slope = self._road.elevation, self._road.slope
         for j, offset in enumerate(self._offset_list):
             x = front_x + offset
             out[j] = elevation(x)

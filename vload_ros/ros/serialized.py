@@ -107,12 +107,21 @@ class MessageTemplate:
         if len(parts) == 3:
             return lambda sec, nsec, a, b: spack(c[0], sec, nsec, c[1], a, c[2], b, c[3])
 
+        # The argument list [c0, sec, nsec, c1, v0, c2, v1, ..., c_n]: the values sit at every
+        # other place from index 4, so one extended-slice assignment puts them all in.
+        base = [c[0], 0, 0]
+        for const in c[1:-1]:
+            base += [const, 0.0]
+        base.append(c[-1])
+        n_values = len(parts) - 1
+
         def pack(sec, nsec, *values):
-            args = [c[0], sec, nsec]
-            for const, value in zip(c[1:], values):
-                args.append(const)
-                args.append(value)
-            args.append(c[-1])
+            if len(values) != n_values:
+                raise ValueError(f'{n_values} values expected, got {len(values)}')
+            args = base[:]
+            args[1] = sec
+            args[2] = nsec
+            args[4::2] = values
             return spack(*args)
         return pack
 

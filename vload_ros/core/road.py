@@ -301,17 +301,20 @@ class RoadProfile:
         u -= i
         return i, u, flag
 
+    def _hermite1(self, i: int) -> tuple[float, float, float, float]:
+        # (z0, m0, c2, c3) of interval i: z = z0 + t (m0 + t (c2 + t c3)), t in [0, 1].
+        z0 = self._zi(i)
+        m0 = self._mi(i)
+        m1 = self._mi(i + 1)
+        d = self._zi(i + 1) - z0
+        return z0, m0, 3.0 * d - 2.0 * m0 - m1, m0 + m1 - 2.0 * d
+
     def _elevation1(self, x: float) -> float:
         u = (x - self._x0) * self._inv_dx
         if 0.0 < u < self._n - 1:
             i = int(u)
             t = u - i
-            z0 = self._zi(i)
-            m0 = self._mi(i)
-            m1 = self._mi(i + 1)
-            d = self._zi(i + 1) - z0
-            c2 = 3.0 * d - 2.0 * m0 - m1
-            c3 = m0 + m1 - 2.0 * d
+            z0, m0, c2, c3 = self._hermite1(i)
             return z0 + t * (m0 + t * (c2 + t * c3))
         if u <= 0.0:
             return self._z_first
@@ -324,12 +327,7 @@ class RoadProfile:
         if 0.0 <= u <= self._n - 1:
             i = min(int(u), self._n - 2)
             t = u - i
-            z0 = self._zi(i)
-            m0 = self._mi(i)
-            m1 = self._mi(i + 1)
-            d = self._zi(i + 1) - z0
-            c2 = 3.0 * d - 2.0 * m0 - m1
-            c3 = m0 + m1 - 2.0 * d
+            _, m0, c2, c3 = self._hermite1(i)
             return (m0 + t * (2.0 * c2 + 3.0 * t * c3)) * self._inv_dx
         if u < 0.0 or u > self._n - 1:
             return 0.0
@@ -345,12 +343,7 @@ class RoadProfile:
         if 0.0 < u < self._n - 1:
             i = int(u)
             t = u - i
-            z0 = self._zi(i)
-            m0 = self._mi(i)
-            m1 = self._mi(i + 1)
-            d = self._zi(i + 1) - z0
-            c2 = 3.0 * d - 2.0 * m0 - m1
-            c3 = m0 + m1 - 2.0 * d
+            z0, m0, c2, c3 = self._hermite1(i)
             return (z0 + t * (m0 + t * (c2 + t * c3)),
                     (m0 + t * (2.0 * c2 + 3.0 * t * c3)) * self._inv_dx)
         return self._elevation1(x), self._slope1(x)

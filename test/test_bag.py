@@ -48,10 +48,14 @@ def test_bag_holds_every_published_sample(make_node, ros_executor, tmp_path, sto
         tick(k)
         spin_until(ros_executor, lambda: False, timeout_s=0.005)
         k += 1
+    def settled():
+        # Every topic has as many samples as the others and the bag as many as the live
+        # subscription (the last clock values may still be in flight when the loop ends).
+        return (len({len(v) for v in live.values()}) == 1
+                and all(recorder.counts[t] == len(live[t]) for t in topics))
+    assert spin_until(ros_executor, settled, timeout_s=10)
     n = len(live['contact/front/wrench'])
     assert n > 100
-    assert spin_until(ros_executor, lambda: all(recorder.counts[t] == len(live[t]) for t in topics)
-                      and all(len(v) == n for v in live.values()), timeout_s=10)
     recorder.close()
     assert (bag_dir / 'metadata.yaml').exists()
 

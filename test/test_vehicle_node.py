@@ -243,16 +243,28 @@ def test_real_time_ticks_on_the_step_grid(make_node, ros_executor, road):
     stamps = np.array([stamp_ns(m) for m in wrenches.msgs])
     steps = np.diff(stamps)
     assert set(steps.tolist()) == {MS}, set(steps.tolist())
-    # A late tick runs every step due (its body stamp falls off the 4-step grid); the next
-    # ticks are aimed at the grid again.
+    # The body topics carry the state of a step whose loads were published (the tick's last).
     body = np.array([stamp_ns(m) for m in joints.msgs])
     assert np.all(np.diff(body) > 0)
-    assert np.count_nonzero((body - body[0]) % (4 * MS) == 0) > 0.8 * body.size
+    # (two topics: the last tick's joint state may arrive before its wrench)
+    assert set(body[body <= stamps[-1]].tolist()) <= set(stamps.tolist())
     # The next tick is aimed just after the last step of the next period is due.
     with node._lock:     # no tick in between
         origin, sim = node._scheduler.origin_ns, node._scheduler.sim_time_ns
         target = node._next_tick_ns(4 * MS, sim)
     assert sim < target - 20_000 <= sim + 4 * MS and (target - 20_000 - origin) % (4 * MS) == 0
+
+
+def test_tick_aim_returns_to_the_grid_after_a_late_tick():
+    from vload_ros.vehicle_node import TICK_MARGIN_NS, next_tick_ns
+    origin, period = 7 * MS, 4 * MS
+    assert next_tick_ns(origin, origin, period) == origin + period + TICK_MARGIN_NS
+    assert next_tick_ns(origin, origin + period, period) == origin + 2 * period + TICK_MARGIN_NS
+    # A late tick ran 5 steps instead of 4 (sim 9 ms past the origin): the next one is aimed at
+    # 12 ms, back on the grid, not at 13 ms.
+    assert next_tick_ns(origin, origin + 9 * MS, period) == origin + 12 * MS + TICK_MARGIN_NS
+    # Far behind (a stall): the aim is in the past, so the tick runs at once.
+    assert next_tick_ns(origin, origin + 2 * MS, period) == origin + period + TICK_MARGIN_NS
 
 
 def test_cpu_dma_latency_unavailable_is_a_warning(monkeypatch):

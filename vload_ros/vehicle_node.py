@@ -54,6 +54,13 @@ NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 TICK_MARGIN_NS = 20_000
 
 
+def next_tick_ns(origin_ns: int, sim_ns: int, period_ns: int) -> int:
+    """Clock time (ns) of the next tick: TICK_MARGIN_NS after the first multiple of the tick
+    period from ``origin_ns`` that lies beyond the model's time ``sim_ns`` (a late tick that ran
+    extra steps does not shift the later ticks off that grid)."""
+    return origin_ns + ((sim_ns - origin_ns) // period_ns + 1) * period_ns + TICK_MARGIN_NS
+
+
 def publish_bytes(publisher):
     """``f(cdr_bytes)`` publishing serialized bytes on ``publisher`` (rclpy ``Publisher``).
 
@@ -288,8 +295,7 @@ class VehicleNode(Node):
         sim = scheduler.sim_time_ns
         if sim is None or self._stepper is None or self._stopped:
             return now_ns + period_ns       # nothing to integrate yet: look again a period later
-        origin = scheduler.origin_ns
-        return origin + ((sim - origin) // period_ns + 1) * period_ns + TICK_MARGIN_NS
+        return next_tick_ns(scheduler.origin_ns, sim, period_ns)
 
     # -- parameters ------------------------------------------------------------------------
     def _apply(self, runtime) -> None:

@@ -201,7 +201,8 @@ def test_guard_falls_back_if_the_road_interpolation_changes(monkeypatch, rough_r
     np.testing.assert_array_equal(fast['y_wheel'], ref['y_wheel'])
 
 
-def test_released_chunks_are_recycled_kept_ones_are_not(rough_road, monkeypatch):
+def _count_reuse(monkeypatch) -> list:
+    """From now on, one entry per _Recycler.take: True if it reused a released set."""
     reused = []
     take = batch._Recycler.take
 
@@ -212,6 +213,11 @@ def test_released_chunks_are_recycled_kept_ones_are_not(rough_road, monkeypatch)
         return arrays
 
     monkeypatch.setattr(batch._Recycler, 'take', counting_take)
+    return reused
+
+
+def test_released_chunks_are_recycled_kept_ones_are_not(rough_road, monkeypatch):
+    reused = _count_reuse(monkeypatch)
     model = build_model('hcm4')
     _, whole = _chunks(model, rough_road, 250, duration=3.0)    # every chunk kept: no reuse
     kept, kept_cols = [], []
@@ -235,16 +241,7 @@ def test_a_later_run_reuses_the_released_arrays_of_an_earlier_one(rough_road, mo
     model = build_model('qcm')
     for _ in simulate_chunks(model, rough_road, SPEED, 1.0, DT, chunk_steps=300):
         pass                                             # every chunk released at once
-    reused = []
-    take = batch._Recycler.take
-
-    def counting_take(self, specs):
-        held = len(self._sets)
-        arrays = take(self, specs)
-        reused.append(len(self._sets) < held)
-        return arrays
-
-    monkeypatch.setattr(batch._Recycler, 'take', counting_take)
+    reused = _count_reuse(monkeypatch)
     first = list(simulate_chunks(model, rough_road, SPEED, 1.0, DT, chunk_steps=300))
     assert reused[0]                                     # the first chunk already reuses
     again = list(simulate_chunks(model, rough_road, SPEED, 1.0, DT, chunk_steps=300))

@@ -115,16 +115,17 @@ def test_output_values_equal_outputs_in_every_contact_mode():
     assert modes == {0, 1}
 
 
-def test_packer_equals_patched_template():
+def test_packer_equals_rclpy_serialization():
     from vload_ros.ros.serialized import MessageTemplate
     w = WrenchStamped()
     w.header.frame_id = 'road_frame_with_a_long_name'
-    template = MessageTemplate(w, [lambda m, v: setattr(m.wrench.force, 'z', v)])
-    pack = template.packer()
+    pack = MessageTemplate(w, [lambda m, v: setattr(m.wrench.force, 'z', v)]).packer()
     for sec, nsec, fz in [(0, 0, 0.0), (12, 999_999_999, -1234.5), (-3, 5, 1e300)]:
-        template.set_stamp(sec, nsec)
-        template.set(0, fz)
-        assert pack(sec, nsec, fz) == template.bytes()
+        w.header.stamp.sec, w.header.stamp.nanosec = sec, nsec
+        w.wrench.force.z = fz
+        data = pack(sec, nsec, fz)
+        assert deserialize_message(data, WrenchStamped) == w
+        assert len(data) == len(serialize_message(w))
     with pytest.raises(ValueError, match='message order'):
         MessageTemplate(PointStamped(), [lambda m, v: setattr(m.point, 'z', v),
                                          lambda m, v: setattr(m.point, 'x', v)]).packer()

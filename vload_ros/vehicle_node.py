@@ -19,7 +19,7 @@ import threading
 import time
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import AccelStamped, PointStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
@@ -163,17 +163,19 @@ class VehicleNode(Node):
             # with an incompatible QoS is still reported on its own side.
             return self.create_publisher(msg_type, topic, qos, event_callbacks=NO_EVENTS)
 
-        self._load_pubs = []
-        for w in self.model.wheel_names:       # the order of VehicleMessages.pack_loads
-            self._load_pubs.append(publisher(WrenchStamped, f'contact/{w}/wrench', load_qos))
-            self._load_pubs.append(publisher(PointStamped, f'contact/{w}/point', load_qos))
-        self._body_pubs = [publisher(JointState, 'body/joint_states', BODY_QOS),
-                           publisher(AccelStamped, 'body/accel', BODY_QOS),
-                           publisher(Odometry, 'odom', BODY_QOS)]
-        self._footprint_pub = publisher(PointCloud2, 'contact/footprint', BODY_QOS)
-        self._publish_load = [publish_bytes(p) for p in self._load_pubs]
-        self._publish_bodies = [publish_bytes(p) for p in self._body_pubs]
-        self._publish_footprint = publish_bytes(self._footprint_pub)
+        # Publish functions taking CDR bytes, in the order of VehicleMessages.pack_loads and
+        # pack_body (the node keeps the publishers themselves).
+        self._publish_load = []
+        for w in self.model.wheel_names:
+            self._publish_load += [
+                publish_bytes(publisher(WrenchStamped, f'contact/{w}/wrench', load_qos)),
+                publish_bytes(publisher(PointStamped, f'contact/{w}/point', load_qos))]
+        self._publish_bodies = [
+            publish_bytes(publisher(JointState, 'body/joint_states', BODY_QOS)),
+            publish_bytes(publisher(AccelStamped, 'body/accel', BODY_QOS)),
+            publish_bytes(publisher(Odometry, 'odom', BODY_QOS))]
+        self._publish_footprint = publish_bytes(
+            publisher(PointCloud2, 'contact/footprint', BODY_QOS))
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', BODY_QOS)
         self._publish_diag = publish_bytes(self._diag_pub)
         self._diag_name = f'{self.get_fully_qualified_name()}: vehicle'
@@ -460,16 +462,6 @@ class VehicleNode(Node):
             status = self._diagnostic_status()
         sec, nanosec = divmod(self.get_clock().now().nanoseconds, 1_000_000_000)
         self._publish_diag(diagnostic_array_cdr(sec, nanosec, '', [status]))
-
-    def _diagnostics(self) -> DiagnosticArray:
-        """The diagnostics as a message (what ``_publish_diagnostics`` publishes as bytes)."""
-        level, name, message, hardware_id, values = self._diagnostic_status()
-        status = DiagnosticStatus(level=bytes([level]), name=name, message=message,
-                                  hardware_id=hardware_id,
-                                  values=[KeyValue(key=k, value=v) for k, v in values])
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        return msg
 
     def _diagnostic_status(self):
         """(level, name, message, hardware_id, [(key, value)]) since the last diagnostics."""

@@ -126,7 +126,6 @@ class Stepper:
         self.contact_model = contact_model(model)
         self.contact_model.prepare(self.dt)
         self.event_tol = EVENT_TOL
-        self._offsets = np.asarray(model.wheel_offsets, dtype=float)
         self._offset_list = [float(a) for a in model.wheel_offsets]
         n2, w2 = 2 * model.n_dof, 2 * model.n_wheels
         self._n2 = n2
@@ -156,7 +155,6 @@ class Stepper:
         self._accel_mats: dict[int, tuple[np.ndarray, list | None]] = {}
         self._accel_buf = np.zeros(model.n_dof)
         self._fdyn_buf = np.zeros(model.n_wheels)
-        self._static = np.asarray(model.static_loads, dtype=float)
         self._static_list = [float(v) for v in model.static_loads]
         self._neg_static = [-float(v) for v in model.static_loads]
         self._speed = check_speed(speed)

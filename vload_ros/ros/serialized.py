@@ -4,7 +4,8 @@ rclpy converts a Python message to its C form on every ``publish`` (tens of micr
 nested geometry messages); publishing the CDR bytes directly costs less than half. The layouts of
 the node's messages never change while it runs (same frame ids, same array lengths), so each is
 serialized once by rclpy itself with sentinel values in the fields that change; the byte offsets
-of those sentinels are then the places to patch each tick. A subscriber therefore decodes exactly
+of those sentinels split it into constant parts, and each tick packs the constant parts and the
+new values in one ``struct`` call (``MessageTemplate.packer``). A subscriber therefore decodes exactly
 the message rclpy would have published (a test compares them; only CDR padding bytes, which carry
 no data, may differ).
 """
@@ -25,11 +26,11 @@ def _sentinel(i: int) -> float:
 
 
 class MessageTemplate:
-    """CDR bytes of ``msg`` with patchable stamp and float64 fields.
+    """CDR bytes of ``msg`` with a variable stamp and float64 fields, packed by :meth:`packer`.
 
-    ``doubles`` are setters ``f(msg, value)`` of the float64 fields to patch, in the order their
-    values are given to :meth:`set`. ``block`` optionally names a bytes field of fixed length
-    (``(setter, size)``) to patch as a whole (a PointCloud2's data).
+    ``doubles`` are setters ``f(msg, value)`` of the float64 fields that vary, in the order their
+    values are given to the packer. ``block`` optionally names a bytes field of fixed length
+    (``(setter, size)``) that varies as a whole (a PointCloud2's data).
     """
 
     def __init__(self, msg, doubles: Sequence[Callable] = (), block=None,
@@ -51,28 +52,12 @@ class MessageTemplate:
         self._block = None
         if block_pattern is not None:
             self._block = (self._find(block_pattern, 'block'), len(block_pattern))
-        self._pack_doubles = struct.Struct('<d').pack_into
 
     def _find(self, pattern: bytes, what: str) -> int:
         first = self.buffer.find(pattern)
         if first < 0 or self.buffer.find(pattern, first + 1) >= 0:
             raise ValueError(f'cannot locate the {what} in the serialized template')
         return first
-
-    def set_stamp(self, sec: int, nanosec: int) -> None:
-        """Write the header stamp."""
-        struct.pack_into('<iI', self.buffer, self._stamp_offset, sec, nanosec)
-
-    def set(self, index: int, value: float) -> None:
-        """Write float64 field ``index``."""
-        self._pack_doubles(self.buffer, self._offsets[index], value)
-
-    def set_block(self, data) -> None:
-        """Write the fixed-size bytes block (``len(data)`` must equal its size)."""
-        offset, size = self._block
-        if len(data) != size:
-            raise ValueError(f'block must be {size} bytes, got {len(data)}')
-        self.buffer[offset:offset + size] = data
 
     def packer(self) -> Callable[..., bytes]:
         """``pack(sec, nanosec, *values) -> bytes``: the whole message from one ``struct`` call.
@@ -124,10 +109,6 @@ class MessageTemplate:
             args[4::2] = values
             return spack(*args)
         return pack
-
-    def bytes(self) -> bytes:
-        """The message as CDR bytes, ready for ``Publisher.publish``."""
-        return bytes(self.buffer)
 
 
 def _cdr_string(out: bytearray, text: str) -> None:

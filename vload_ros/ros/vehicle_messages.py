@@ -58,18 +58,17 @@ class VehicleMessages:
         self.model = model
         self.track_y = float(track_y)
         n = model.n_dof
-        self._wrench_packers = []
-        self._point_packers = []
+        # (wrench, point) packers per wheel.
+        self._load_packers = []
         for _ in model.wheel_names:
             w = WrenchStamped()
             w.header.frame_id = road_frame
-            self._wrench_packers.append(
-                MessageTemplate(w, [_setter('wrench.force.z')]).packer())
             p = PointStamped()
             p.header.frame_id = road_frame
             p.point.y = self.track_y
-            self._point_packers.append(
-                MessageTemplate(p, [_setter('point.x'), _setter('point.z')]).packer())
+            self._load_packers.append(
+                (MessageTemplate(w, [_setter('wrench.force.z')]).packer(),
+                 MessageTemplate(p, [_setter('point.x'), _setter('point.z')]).packer()))
         js = JointState()
         js.header.frame_id = base_frame
         js.name = list(model.dof_names)
@@ -94,7 +93,6 @@ class VehicleMessages:
         names = model.dof_names
         self._i_heave = names.index('x_s') if 'x_s' in names else None
         self._i_theta = names.index('theta') if 'theta' in names else None
-        self._load_packers = list(zip(self._wrench_packers, self._point_packers))
 
     def pack_loads(self, v, sec: int, nanosec: int) -> list[bytes]:
         """[wrench, point] of every wheel in wheel order, stamped sec.nanosec.

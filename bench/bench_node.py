@@ -8,7 +8,9 @@ processes from the colcon install tree (as `ros2 run` would), then
    a warning in /tmp/vload_bench_node.log), or once with the tuning flags given: the node's own
    diagnostics over the window (real-time factor, late ticks, wake-up latency, cost per step of
    integration / message building / publishing), the CPU time of its process from /proc (total
-   and per thread) and the wrench rate received here;
+   and per thread) and the wrench rate received here; then, for ``--floor-seconds`` (default:
+   as long), the machine's floor: ``_floor_ticker.py``, the tick thread's wake-up schedule and
+   tuning with no ROS, spinning the node's measured cost per tick, and its late ticks;
 2. lockstep: a fresh vehicle_node with use_sim_time; this script publishes /clock as fast as the
    node consumes it (the next clock value once the loads of the previous one arrived, or with a few
    clock messages in flight), with clock steps of 1 ms and 10 ms, and prints simulated seconds per
@@ -25,8 +27,9 @@ import subprocess
 import sys
 import time
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'test'))
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, '..', 'test'))
+sys.path.insert(0, HERE)
 
 from _machine import core_counts, cpu_model  # noqa: E402
 
@@ -94,6 +97,9 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--seconds', type=float, default=60.0)
     ap.add_argument('--lockstep-steps', type=int, default=20000)
+    ap.add_argument('--floor-seconds', type=float, default=None,
+                    help='length of the bare tick loop run after each real-time window, s '
+                         '(default: --seconds; 0: none)')
     ap.add_argument('--tick-cpu', type=int, default=None,
                     help="vehicle_node's tick_cpu for the real-time run (-1: not pinned)")
     ap.add_argument('--tick-priority', type=int, default=None,
@@ -101,6 +107,7 @@ def main():
     ap.add_argument('--cpu-dma-latency', type=int, default=None,
                     help="vehicle_node's cpu_dma_latency, us (-1: system default)")
     args = ap.parse_args()
+    floor_seconds = args.seconds if args.floor_seconds is None else args.floor_seconds
     custom = {k: v for k, v in (('tick_cpu', args.tick_cpu), ('tick_priority', args.tick_priority),
                                 ('cpu_dma_latency', args.cpu_dma_latency)) if v is not None}
     # Without tuning flags: the node's defaults, then its real-time tuning (see README).
@@ -164,7 +171,9 @@ def main():
             rclpy.spin_once(node, timeout_sec=0.05)
         c1, w1, n1 = cpu_seconds(veh.pid), time.monotonic(), counts['front']
         threads1 = thread_cpu_seconds(veh.pid)
-        mine = [dict((kv.key, kv.value) for kv in s.values)
+        # Each status with its array's stamp: the system time at which the node counted them.
+        mine = [dict([(kv.key, kv.value) for kv in s.values]
+                     + [('stamp_ns', d.header.stamp.sec * 10**9 + d.header.stamp.nanosec)])
                 for d in diags for s in d.status if s.name.startswith(f'{ns}/')]
         stop(veh)
         node.destroy_subscription(sub)
@@ -172,7 +181,7 @@ def main():
             sys.exit('too few diagnostics received')
         first, last = mine[0], mine[-1]
         steps = int(last['steps']) - int(first['steps'])
-        wall_diag = len(mine) - 1
+        wall_diag = (last['stamp_ns'] - first['stamp_ns']) * 1e-9
         late = int(last['late_ticks']) - int(first['late_ticks'])
         rtf_values = [float(d['real_time_factor']) for d in mine[1:]]
         rtf = steps * 1e-3 / wall_diag
@@ -181,7 +190,7 @@ def main():
         shown = ', '.join(f'{k} {v}' for k, v in settings.items()) or 'node defaults'
         print(f'real time [{label}: {shown}], hcm4, dt 1 ms, 1 kHz, every topic (footprint on), '
               f'{w1 - w0:.1f} s:')
-        print(f'  real-time factor (steps x dt / wall, over the window): '
+        print(f'  real-time factor (steps x dt / wall between the first and last diagnostics): '
               f'{rtf:.5f}  (per-second min {min(rtf_values):.4f})')
         print(f'  late ticks (started after their period): {late} of {steps} = {late_pct:.3f} %')
         print(f'  CPU of vehicle_node (own process time, /proc): {cpu:.1f} % of one core; '
@@ -196,12 +205,28 @@ def main():
             print(f'  tick wake-up latency {q} per second, us: median {vals[len(vals) // 2]:.1f}, '
                   f'worst {vals[-1]:.1f}')
         print(f'  wrenches received here: {(n1 - n0) / (w1 - w0):.1f} /s per tyre')
+        tick_us = 0.0
         for key in ('integration', 'messages', 'publishing'):
             vals = [float(d[f'cost_{key}_us_per_step']) for d in mine[1:]]
+            tick_us += sum(vals) / len(vals)
             print(f'  cost {key:>11}: {sum(vals) / len(vals):7.2f} us per step (wall time in '
                   f'the tick)')
         print(f'  goals: RTF >= 0.999 {"yes" if rtf >= 0.999 else "NO"}, late <= 0.1 % '
               f'{"yes" if late_pct <= 0.1 else "NO"}, CPU <= 25 % {"yes" if cpu <= 25.0 else "NO"}')
+        if floor_seconds > 0:
+            floor_run(settings, tick_us)
+
+    def floor_run(settings, tick_us):
+        # The same wake-up schedule and tuning with no node: what the machine itself misses.
+        out = subprocess.run(
+            [sys.executable, os.path.join(HERE, '_floor_ticker.py'), str(floor_seconds),
+             f'{tick_us:.1f}', str(settings.get('tick_priority', 0)),
+             str(settings.get('cpu_dma_latency', -1))],
+            capture_output=True, text=True, check=True).stdout.split()
+        ticks, late, cpu = int(out[1]), int(out[3]), float(out[5])
+        print(f'  floor: a bare tick loop (no ROS, same grid and tuning, spinning the node\'s '
+              f'{tick_us:.0f} us per tick), {floor_seconds:.0f} s: late {late} of {ticks} = '
+              f'{100.0 * late / ticks:.3f} %, CPU {cpu:.1f} %')
 
     try:
         # ---- real time

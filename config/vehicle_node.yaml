@@ -27,11 +27,13 @@
     max_steps_per_tick: 200
     # lag behind the clock beyond which steps are skipped [s] (read-only)
     max_lag: 1.0
-    # at the end of the road: stop, or wrap to its start; one of stop, wrap
     # unilateral: a tyre leaves the road when its force would turn negative; bonded: the linear model (a force <= 0 only flagged) (read-only); one of unilateral, bonded
     tyres: 'unilateral'
+    # at the end of the road: stop, or wrap to its start; one of stop, wrap
     # (wrap here: make run keeps driving; ISO 8608 roads are periodic, so the lap is seamless)
     end_of_road: 'wrap'
+    # state of the vehicle at every (re)start: rest (x = 0, x' = 0) or quasi_static (x = K^-1 K_y y, x' = K^-1 K_y y' of the road under the tyres: the tyre forces start at their static shares, no start-up transient); a change applies at the next (re)start; one of rest, quasi_static
+    initial_state: 'rest'
     # history depth of the reliable load topics [-] (read-only)
     qos_depth: 1000
     # frame of the road (contact wrenches, points, odom) (read-only)

@@ -107,6 +107,19 @@ def test_static_shares_by_moments():
     assert q.static_loads[0] == pytest.approx((241.5 + 41.5) * G, rel=1e-14)
 
 
+@pytest.mark.parametrize('preset', ('hcm4', 'qcm', '1dof'))
+def test_static_model_load_is_constant_on_a_rough_road(preset):
+    # The paper's static moving load (section 2.1): nonvarying load whatever the roughness.
+    model = build_model('static', vehicle_params(preset))
+    road = MultiSineRoad(seed=3, rms=0.01)
+    for method in ('fast', 'step'):
+        result = simulate(model, road, 20.0, 2.0, 1e-3, start_x=5.0, method=method)
+        assert np.ptp(result[f'y_{model.wheel_names[0]}']) > 0.01    # the road is rough there
+        for w, share in zip(model.wheel_names, model.static_loads):
+            np.testing.assert_array_equal(result[f'F_{w}'], share)
+            np.testing.assert_array_equal(result[f'Fdyn_{w}'], 0.0)
+
+
 @pytest.mark.parametrize('kind', KINDS)
 def test_newton_sum_of_dynamic_forces_equals_mass_times_acceleration(kind):
     model = build_model(kind)

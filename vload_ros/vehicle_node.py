@@ -353,7 +353,8 @@ class VehicleNode(Node):
         self._road = road
         if first:
             self._stepper = Stepper(self.model, self._driven_road(), self._runtime.speed, self.dt,
-                                    self.start_x, unilateral=self.unilateral)
+                                    self.start_x, unilateral=self.unilateral,
+                                    initial_state=self._runtime.initial_state)
             self._scheduler.restart()
         else:
             self._stepper.set_road(self._driven_road())
@@ -378,11 +379,16 @@ class VehicleNode(Node):
             return
         plan = self._scheduler.plan(now_ns)
         if plan.kind is TickKind.START or plan.kind is TickKind.RESET:
+            # Every (re)start (first road, new road after a stop, backward clock jump) takes the
+            # initial_state in force now: a runtime change of it applies here.
+            initial_state = self._runtime.initial_state
             if plan.kind is TickKind.RESET:
                 self.get_logger().warning(
-                    'clock jumped backwards: vehicle reset to rest at start_x')
+                    'clock jumped backwards: vehicle reset to '
+                    f'{"rest" if initial_state == "rest" else "its quasi-static state"} '
+                    'at start_x')
             self._lift_offs = [a + b for a, b in zip(self._lift_offs, stepper.lift_offs)]
-            stepper.reset(front_x=self.start_x)
+            stepper.reset(front_x=self.start_x, initial_state=initial_state)
             values = stepper.output_values()
             self._publish_loads(values, self._scheduler.origin_ns)
             self._publish_body(values, self._scheduler.origin_ns)

@@ -4,8 +4,8 @@ Usage::
 
     vload-sim --model {static,1dof,qcm,hcm2,hcm4} [--vehicle PRESET|FILE.yaml]
               [--set NAME=VALUE ...] [--road SPEC] --speed M_PER_S --duration S [--dt S]
-              [--start-x M] [--tyres unilateral|bonded] [--out FILE.csv|FILE.npz]
-              [--plot FILE.png] [--quiet]
+              [--start-x M] [--tyres unilateral|bonded] [--initial-state rest|quasi_static]
+              [--out FILE.csv|FILE.npz] [--plot FILE.png] [--quiet]
 
 Every failure is one line on stderr and a non-zero exit; an output file is written to a temporary
 name and renamed only when complete, so a failed run leaves no partial file.
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.models import build_model
+from ..core.models import INITIAL_STATES, build_model
 from ..core.stats import TABLE_HEADER, RunningLoadStats, format_row
 from ..core.batch import output_columns, simulate_chunks
 from ..core.vehicles import MODEL_KINDS, vehicle_params
@@ -98,6 +98,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help='unilateral (default): a tyre leaves the road when its force would turn '
                         'negative; bonded: the linear model of the paper (a force <= 0 is only '
                         'flagged)')
+    p.add_argument('--initial-state', default='rest', choices=INITIAL_STATES,
+                   help='state at t = 0: rest (default: x = 0, x\' = 0, the equilibrium of a flat '
+                        'road; a road not at 0 under the tyres gives a start-up transient) or '
+                        'quasi_static (x = K^-1 K_y y(0), x\' = K^-1 K_y y\'(0): the vehicle '
+                        'follows the road under the tyres, the tyre forces start at their static '
+                        'shares)')
     p.add_argument('--out', default=None, help='write the histories to FILE.csv or FILE.npz')
     p.add_argument('--plot', default=None, help='plot forces and body states to FILE.png')
     p.add_argument('--quiet', action='store_true', help='no progress bar')
@@ -155,7 +161,8 @@ def _run(args: argparse.Namespace) -> int:
     model = build_model(args.model, params)
     road = parse_road_spec(args.road, speed=args.speed)
     chunks = simulate_chunks(model, road, args.speed, args.duration, args.dt, args.start_x,
-                             unilateral=args.tyres == 'unilateral')
+                             unilateral=args.tyres == 'unilateral',
+                             initial_state=args.initial_state)
     stats = _Summary(model)
     keep = []
     progress = _Progress(n_total, enabled=not args.quiet)

@@ -66,7 +66,7 @@ from scipy.linalg import schur
 from scipy.signal import lfilter
 
 from .discretize import DiscreteModel, discretize
-from .models import VehicleModel
+from .models import VehicleModel, check_initial_state, start_state
 from .road import RoadProfile, SuperposedRoad
 from .simulate import OutputMap, Stepper, check_speed
 
@@ -482,16 +482,20 @@ def _road_evaluator(road, scratch=_new_array):
 
 def simulate_chunks(model: VehicleModel, road, speed: float, duration: float, dt: float,
                     start_x: float = 0.0, chunk_steps: int = 1 << 16,
-                    method: str = 'fast', unilateral: bool = True
-                    ) -> Iterator[dict[str, np.ndarray]]:
+                    method: str = 'fast', unilateral: bool = True,
+                    initial_state: str = 'rest') -> Iterator[dict[str, np.ndarray]]:
     """Yield the output columns in consecutive chunks of at most ``chunk_steps`` samples.
 
     The working memory is O(chunk_steps), so arbitrarily long runs can be streamed to a file.
     ``method`` is ``fast`` (block recursion in compiled code, see the module docstring) or
     ``step`` (the node's Stepper, the reference path). ``unilateral=False`` keeps every tyre
     bonded to the road (the linear model; a force <= 0 is only flagged), as the IRI requires.
+    ``initial_state``: ``rest`` (x = 0, x' = 0) or ``quasi_static`` (the quasi-static state of
+    the road under the tyres at t = 0, tyre forces at their static shares; see
+    ``models.start_state``).
     """
     speed = check_speed(speed)
+    initial_state = check_initial_state(initial_state)
     d = discretize(model, dt)
     if not (np.isfinite(duration) and duration >= 0.0):
         raise ValueError(f'duration (s) must be >= 0 s, got {duration!r}')
@@ -501,26 +505,28 @@ def simulate_chunks(model: VehicleModel, road, speed: float, duration: float, dt
     n_steps = int(np.floor(duration / d.dt + 1e-9))
     if method == 'step':
         yield from _chunks_stepper(model, road, speed, d.dt, start_x, n_steps, chunk_steps,
-                                   unilateral)
+                                   unilateral, initial_state)
         return
     if method != 'fast':
         raise ValueError(f"method must be 'fast' or 'step', got {method!r}")
     yield from _chunks_fast(model, road, speed, d, float(start_x), n_steps, chunk_steps,
-                            _block_plan(d), unilateral)
+                            _block_plan(d), unilateral, initial_state=initial_state)
 
 
-def respond_chunks(model: VehicleModel, inputs, dt: float, chunk_steps: int = 1 << 16
-                   ) -> Iterator[dict[str, np.ndarray]]:
+def respond_chunks(model: VehicleModel, inputs, dt: float, chunk_steps: int = 1 << 16,
+                   initial_state: str = 'rest') -> Iterator[dict[str, np.ndarray]]:
     """The linear model's response to given tyre inputs, in chunks (as ``simulate_chunks``).
 
     ``inputs`` (samples, 2 wheels): ``[y per tyre, y' per tyre]`` at t = k dt, k = 0 ..
     samples - 1, i.e. the road elevation under each tyre (m) and its time derivative (m/s), in
     the layout ``scipy.signal.lsim`` takes (e.g. measured, or resampled from another code). The
-    model starts at rest (static equilibrium) with the tyres bonded to the road (as
+    model starts in ``initial_state`` (``rest``: x = 0, x' = 0; ``quasi_static``: the
+    quasi-static state of ``inputs[0]``) with the tyres bonded to the road (as
     ``unilateral=False``: without a road there is no contact geometry to locate a lift-off in).
     Columns as ``simulate_chunks`` gives them, without the chainages ``x_<wheel>``. Same exact
     discretization and engine: the numbers equal ``simulate_chunks`` on a road with these inputs.
     """
+    initial_state = check_initial_state(initial_state)
     d = discretize(model, dt)
     w = model.n_wheels
     inputs = np.asarray(inputs, dtype=np.float64)
@@ -533,7 +539,8 @@ def respond_chunks(model: VehicleModel, inputs, dt: float, chunk_steps: int = 1 
     if chunk_steps < 1:
         raise ValueError(f'chunk_steps must be >= 1, got {chunk_steps!r}')
     yield from _chunks_fast(model, None, 0.0, d, 0.0, inputs.shape[0] - 1, chunk_steps,
-                            _block_plan(d), unilateral=False, given=inputs)
+                            _block_plan(d), unilateral=False, given=inputs,
+                            initial_state=initial_state)
 
 
 class _Recycler:
@@ -647,7 +654,7 @@ def _chunk_inputs(evaluate, speed: float, dt: float, start_x: float, offsets,
 
 
 def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan, unilateral=True,
-                 given=None):
+                 given=None, initial_state='rest'):
     n, w = model.n_dof, model.n_wheels
     L, ns, nu = plan.L, plan.ns, plan.nu
     outmap = OutputMap(model)
@@ -656,6 +663,7 @@ def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan, uni
     offsets = [float(a) for a in model.wheel_offsets]
     static = np.asarray(model.static_loads, dtype=float)[:, None]
     state = np.zeros(ns)
+    started = False
     total = n_steps + 1
     gemm_blocks = max(1, _GEMM_STEPS // L)
     recycler = _Recycler()
@@ -681,6 +689,11 @@ def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan, uni
         x = xbuf[:nb]
         _chunk_inputs(evaluate, speed, d.dt, start_x, offsets, plan, first, t, wx, su, x,
                       front_buf[:rows], given)
+        if not started:
+            # The start state from the road input at t = 0 as this chunk evaluated it (the
+            # numbers the Stepper's reset evaluates there, so both paths start identically).
+            state = start_state(model, initial_state, su[ns:, 0])
+            started = True
         if ns:
             _block_states(plan, x, state)
             states = su[:ns].reshape(ns, nb, L)
@@ -743,8 +756,10 @@ def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan, uni
         skip, grow = 1, min(_RESUME_STEPS, chunk_steps)
 
 
-def _chunks_stepper(model, road, speed, dt, start_x, n_steps, chunk_steps, unilateral=True):
-    stepper = Stepper(model, road, speed, dt, start_x, unilateral=unilateral)
+def _chunks_stepper(model, road, speed, dt, start_x, n_steps, chunk_steps, unilateral=True,
+                    initial_state='rest'):
+    stepper = Stepper(model, road, speed, dt, start_x, unilateral=unilateral,
+                      initial_state=initial_state)
     yield from _stepper_rows(stepper, 0, n_steps + 1, chunk_steps, until_contact=False)
 
 
@@ -802,7 +817,7 @@ def _stepper_rows(stepper: Stepper, first: int, total: int, chunk_steps: int,
 
 def simulate(model: VehicleModel, road, speed: float, duration: float, dt: float = 1e-3,
              start_x: float = 0.0, method: str = 'fast',
-             unilateral: bool = True) -> SimulationResult:
+             unilateral: bool = True, initial_state: str = 'rest') -> SimulationResult:
     """Run a whole simulation in memory and return every output column (see simulate_chunks).
 
     The result arrays are allocated once and filled chunk by chunk (peak memory: the result plus
@@ -812,7 +827,7 @@ def simulate(model: VehicleModel, road, speed: float, duration: float, dt: float
     data: dict[str, np.ndarray] = {}
     pos = 0
     for chunk in simulate_chunks(model, road, speed, duration, dt, start_x, method=method,
-                                 unilateral=unilateral):
+                                 unilateral=unilateral, initial_state=initial_state):
         size = len(chunk['t'])
         if not data:
             total = int(np.floor(duration / d.dt + 1e-9)) + 1

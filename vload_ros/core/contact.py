@@ -218,7 +218,10 @@ class ContactModel:
                            np.diag(self.c)])
         gap = np.hstack([-r, np.zeros((w, n)), eye, np.zeros((w, w))])
         self.guard_map = np.ascontiguousarray(np.vstack([force, gap]))
-        self.guard_offset = np.concatenate([self.static, self.static / self.k])
+        # The static model has no tyre spring (k = 0) and no contact modes to switch: its gap
+        # guard is never crossed.
+        deflection = np.divide(self.static, self.k, out=np.full(w, np.inf), where=self.k > 0)
+        self.guard_offset = np.concatenate([self.static, deflection])
         self._modes: dict[int, ContactMode] = {}
 
     def prepare(self, dt: float) -> None:

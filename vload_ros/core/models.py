@@ -13,6 +13,11 @@ Tyre (contact) forces are linear in the state and the road input::
 
 where ``R_w`` picks the point the tyre spring acts on (the wheel for qcm/hcm4, the body point over
 the axle for 1dof/hcm2, whose suspension is the tyre).
+
+Initial state of a run (``INITIAL_STATES``): ``rest`` is x = 0, x' = 0 (the equilibrium of a flat
+road at y = 0); ``quasi_static`` is the quasi-static solution x_qs(t) = K^-1 K_y y(t) and its rate
+at t = 0 (``start_state``), in which every spring of the model is at its static deflection on the
+road under the tyres, so the tyre forces start at their static shares.
 """
 from __future__ import annotations
 
@@ -36,6 +41,8 @@ WHEEL_NAMES = {
     'hcm2': ('front', 'rear'),
     'hcm4': ('front', 'rear'),
 }
+#: The states a run can start from (see ``start_state``).
+INITIAL_STATES = ('rest', 'quasi_static')
 _PARAMS_KIND = {OneDofParams: '1dof', QuarterCarParams: 'qcm',
                 HalfCar2Params: 'hcm2', HalfCar4Params: 'hcm4'}
 
@@ -145,7 +152,10 @@ def build_model(model: str, params: VehicleParams | None = None) -> VehicleModel
             wheel_offsets=dyn.wheel_offsets, cg_offset=dyn.cg_offset,
             M=np.zeros((0, 0)), C=np.zeros((0, 0)), K=np.zeros((0, 0)),
             C_y=np.zeros((0, dyn.n_wheels)), K_y=np.zeros((0, dyn.n_wheels)),
-            R=np.zeros((dyn.n_wheels, 0)), tyre_k=dyn.tyre_k, tyre_c=dyn.tyre_c,
+            # The paper's static moving load is constant whatever the road: no tyre spring or
+            # damper acts (with the vehicle's own, a rigid body would press them into the road).
+            R=np.zeros((dyn.n_wheels, 0)), tyre_k=np.zeros(dyn.n_wheels),
+            tyre_c=np.zeros(dyn.n_wheels),
             static_loads=dyn.static_loads, weight=dyn.weight, vertical_masses=np.zeros(0))
     if model != source_kind:
         raise ValueError(f'{model} model needs {model} parameters, got {source_kind} parameters')
@@ -226,3 +236,44 @@ def _half_car_4(p: HalfCar4Params) -> VehicleModel:
 
 
 _BUILDERS = {'1dof': _one_dof, 'qcm': _quarter_car, 'hcm2': _half_car_2, 'hcm4': _half_car_4}
+
+
+def check_initial_state(initial_state) -> str:
+    """Return ``initial_state`` if it is one of ``INITIAL_STATES``, else raise ValueError."""
+    if not (isinstance(initial_state, str) and initial_state in INITIAL_STATES):
+        raise ValueError(f'initial_state must be one of {", ".join(INITIAL_STATES)}, '
+                         f'got {initial_state!r}')
+    return initial_state
+
+
+def quasi_static_state(model: VehicleModel, inputs) -> np.ndarray:
+    """The state [x, x'] of the quasi-static solution x_qs = K^-1 K_y y for tyre inputs ``inputs``.
+
+    ``inputs`` = [y per tyre (m), y' per tyre (m/s)]; returns [K^-1 K_y y, K^-1 K_y y'] (m, rad and
+    m/s, rad/s). Every spring and damper of the model is then at its static state relative to the
+    road under the tyres (R x = y, R x' = y': 1dof x_s = y; qcm x_s = x_u = y; the half cars'
+    bounce and pitch, and wheels, follow the two tyre inputs), so the dynamic tyre forces are 0 to
+    round-off. Empty for the static model (no DOF).
+    """
+    n, w = model.n_dof, model.n_wheels
+    # A copy: the same numbers whatever the layout of the caller's array (a strided column of
+    # the batch engine, the Stepper's own buffer), so both paths start from identical states.
+    u = np.array(inputs, dtype=np.float64)
+    if u.shape != (2 * w,):
+        raise ValueError(f'inputs must have shape ({2 * w},): y and ydot per wheel, got {u.shape}')
+    if not n:
+        return np.zeros(0)
+    # K is symmetric positive definite for every valid parameter set (stiffnesses >= 1e-3 N/m,
+    # l1 + l2 > 0), so the solve is well posed.
+    gain = np.linalg.solve(model.K, model.K_y)
+    return np.concatenate([gain @ u[:w], gain @ u[w:]])
+
+
+def start_state(model: VehicleModel, initial_state: str, inputs) -> np.ndarray:
+    """The state [x, x'] a run starts from: ``rest`` (zeros) or ``quasi_static`` (see above).
+
+    ``inputs`` = [y per tyre (m), y' per tyre (m/s)] at t = 0 (unused for ``rest``).
+    """
+    if check_initial_state(initial_state) == 'rest':
+        return np.zeros(2 * model.n_dof)
+    return quasi_static_state(model, inputs)

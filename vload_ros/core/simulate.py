@@ -2,7 +2,9 @@
 
 The batch path (``batch.py``) uses the same ``DiscreteModel`` and the same road evaluation, so a
 node streams the numbers the batch tool computes. Time starts at t = 0 with the front (or only) tyre
-at chainage ``start_x`` and the model at rest in static equilibrium.
+at chainage ``start_x`` and the model in its ``initial_state``: at rest in the static equilibrium
+of a flat road (``rest``, x = 0, x' = 0), or in the quasi-static state of the road under the tyres
+(``quasi_static``, ``models.start_state``: no start-up transient where y(0) != 0).
 
 Tyres are unilateral (``contact.py``): a tyre whose force would become negative leaves the road
 and lands again, each switch located inside its step and integrated exactly. While all tyres are
@@ -21,7 +23,7 @@ import numpy as np
 
 from .contact import EVENT_TOL, ContactEvent, contact_model
 from .discretize import DiscreteModel, discretize
-from .models import VehicleModel
+from .models import VehicleModel, check_initial_state, start_state
 
 #: Contact events kept in ``Stepper.events`` (the most recent ones).
 EVENT_LOG_LENGTH = 4096
@@ -111,10 +113,14 @@ class Stepper:
     current contact state, ``lift_offs`` / ``landings`` count the events per tyre since the last
     ``reset`` and ``events`` keeps the last ``EVENT_LOG_LENGTH`` of them (``ContactEvent``: time,
     tyre index, kind) with their located times (tolerance ``event_tol``, s).
+
+    ``initial_state`` (``rest`` or ``quasi_static``, see ``models.start_state``) is the state of
+    construction and of every ``reset`` that does not name another one.
     """
 
     def __init__(self, model: VehicleModel, road, speed: float, dt: float,
-                 start_x: float = 0.0, unilateral: bool = True) -> None:
+                 start_x: float = 0.0, unilateral: bool = True,
+                 initial_state: str = 'rest') -> None:
         self.model = model
         # False: the paper's linear model, tyres bonded to the road (no lift-off physics; a tyre
         # force <= 0 is only flagged). The IRI's Golden Car is defined that way.
@@ -159,28 +165,45 @@ class Stepper:
         self._neg_static = [-float(v) for v in model.static_loads]
         self._speed = check_speed(speed)
         self.start_x = float(start_x)
+        self.initial_state = initial_state
         self.events: collections.deque[ContactEvent] = collections.deque(
             maxlen=EVENT_LOG_LENGTH)
         self.reset()
 
     # -- state -----------------------------------------------------------------------------
-    def reset(self, t: float = 0.0, front_x: float | None = None) -> None:
-        """Return to rest (static equilibrium) at time ``t`` with the front tyre at ``front_x``.
+    @property
+    def initial_state(self) -> str:
+        """State of ``reset``: ``rest`` or ``quasi_static`` (see ``models.start_state``)."""
+        return self._initial_state
 
-        The tyres are on the road (unless the road input there unloads one already) and the
-        lift-off counters and event log are cleared.
+    @initial_state.setter
+    def initial_state(self, initial_state: str) -> None:
+        self._initial_state = check_initial_state(initial_state)
+
+    def reset(self, t: float = 0.0, front_x: float | None = None,
+              initial_state: str | None = None) -> None:
+        """Restart at time ``t`` (s) with the front tyre at ``front_x`` (m, default ``start_x``).
+
+        The model starts in ``initial_state`` (default: the Stepper's ``initial_state``; given, it
+        becomes the Stepper's): ``rest`` (x = 0, x' = 0, the static equilibrium of a flat road) or
+        ``quasi_static`` (the quasi-static state of the road under the tyres there, tyre forces at
+        their static shares). The tyres are on the road unless the state and road input there
+        unload one already; the lift-off counters and event log are cleared.
         """
+        if initial_state is not None:
+            self.initial_state = initial_state
         self.step_count = 0
         self._t0 = float(t)
         self._ref_x = self.start_x if front_x is None else float(front_x)
         self._ref_step = 0
-        self._state[:] = 0.0
         w = self.model.n_wheels
         self.lift_offs = np.zeros(w, dtype=np.int64)
         self.landings = np.zeros(w, dtype=np.int64)
         self.events.clear()
         self._eval_road(self._u, self._front_x(0))
-        # A tyre the road input already unloads at rest (a steep flank under it) starts in the air.
+        self._state[:] = start_state(self.model, self._initial_state, self._u)
+        # A tyre the road input already unloads (at rest: a steep flank or a deep dip under it)
+        # starts in the air; in the quasi-static state every tyre carries its static share.
         self._mode = self._mode_of_state()
 
     def _mode_of_state(self) -> int:

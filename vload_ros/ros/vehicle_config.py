@@ -10,6 +10,7 @@ import dataclasses
 import math
 
 from ..core.footprint import Footprint1D, Footprint2D
+from ..core.models import INITIAL_STATES, check_initial_state
 from ..core.vehicles import DESCRIPTIONS, MODEL_KINDS, UNITS, VehicleParams
 from .parameters import ParamSpec
 
@@ -48,6 +49,12 @@ NODE_SPECS = (
               read_only=True, choices=('unilateral', 'bonded')),
     ParamSpec('end_of_road', 'stop', 'at the end of the road: stop, or wrap to its start', '',
               choices=('stop', 'wrap')),
+    # Not read-only: it is used at every (re)start of the vehicle, so a change takes effect at
+    # the next one (first road, backward clock jump, new road after stopping at the end).
+    ParamSpec('initial_state', 'rest', "state of the vehicle at every (re)start: rest (x = 0, "
+              "x' = 0) or quasi_static (x = K^-1 K_y y, x' = K^-1 K_y y' of the road under the "
+              "tyres: the tyre forces start at their static shares, no start-up transient); a "
+              "change applies at the next (re)start", '', choices=INITIAL_STATES),
     ParamSpec('qos_depth', 1000, 'history depth of the reliable load topics', '-', (1, 100000),
               read_only=True),
     ParamSpec('road_frame', 'road', 'frame of the road (contact wrenches, points, odom)', '',
@@ -83,6 +90,10 @@ class RuntimeSettings:
     speed: float
     end_of_road: str
     footprint_enabled: bool
+    initial_state: str = 'rest'
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, 'initial_state', check_initial_state(self.initial_state))
 
 
 def build_runtime(values: dict) -> RuntimeSettings:
@@ -91,7 +102,8 @@ def build_runtime(values: dict) -> RuntimeSettings:
     if not math.isfinite(speed):
         raise ValueError(f'speed must be finite (m/s), got {speed}')
     return RuntimeSettings(speed=float(speed), end_of_road=values['end_of_road'],
-                           footprint_enabled=bool(values['footprint.enabled']))
+                           footprint_enabled=bool(values['footprint.enabled']),
+                           initial_state=values['initial_state'])
 
 
 def build_footprint(values: dict):

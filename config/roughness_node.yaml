@@ -6,13 +6,16 @@
 /**:
   ros__parameters:
     type: iso8608          # iso8608 | harmonic | bump | step | flat | csv
+    # non-empty: a vload-sim road specification sampled on the grid below; replaces `type` and
+    # the per-type parameters, e.g. "iso8608:class=C,seed=1 + bump:height=0.05,length=0.5,at=100"
+    spec: ""
     # ISO 8608 random road (Gd(n) = Gd(n0) (n / n0)^-w, n0 = 0.1 cycles/m, class centre Gd(n0))
     road_class: C          # A .. H
     waviness: 2.0          # w (-)
     n_min: 0.011           # cycles/m (longest wavelength ~91 m)
     n_max: 2.83            # cycles/m (shortest ~0.35 m); must be <= 1 / (2 dx)
     seed: 0
-    # grid of the published profile (csv keeps the file's own grid)
+    # grid of the published profile (csv keeps the file's own grid; spec terms are sampled on it)
     length: 1000.0         # m
     dx: 0.05               # m
     x0: 0.0                # m, first chainage

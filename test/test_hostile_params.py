@@ -768,6 +768,11 @@ def test_vehicle_node_parameter_service_rejects_with_reasons(make_node, ros_exec
 ROUGHNESS_POOL = {
     # name: values (valid ones included: an accepted change must publish its road)
     'type': ['iso8608', 'harmonic', 'bump', 'step', 'flat', 'csv', 'gravel', '', 3],
+    'spec': ['', ' ', 'flat', 'iso8608:class=B,seed=2,length=500,x0=-50',
+             'bump:height=0.05,length=0.5,at=10 + harmonic:amplitude=0.01,wavelength=3 '
+             '+ ramp:height=0.1,length=20,at=50', 'harmonic:amplitude=0.01,omega=10',
+             'iso8608:class=C,length=1e4,dx=0.001', 'iso8608:class=C,length=100', 'gravel',
+             'csv:path=/no/such.csv', 'flat++', 3],
     'road_class': list('ABH') + ['Z', 'c', '', 1],
     'waviness': [0.5, 2.5, 4.0, 0.1, 5.0, NAN, INF, 'x', 3],
     'n_min': [0.011, 0.05, 0.0, -1.0, NAN, 11.0, 5.0],

@@ -94,6 +94,48 @@ def test_omega_with_a_bad_speed():
         parse_road_spec(None)
 
 
+def test_omega_without_any_speed_says_so():
+    # (roughness_node parses with speed=None: it has no vehicle)
+    with pytest.raises(ValueError, match=r'omega \(rad/s\) needs a vehicle speed \(m/s\) and none '
+                                         r'is known here: give wavelength \(m\) instead'):
+        parse_road_spec('flat + harmonic:amplitude=1,omega=10')
+
+
+def test_max_samples_bounds_gridded_terms_before_generating(tmp_path):
+    spec = 'iso8608:class=C,seed=2,length=100,dx=0.05'   # 2001 samples
+    assert parse_road_spec(spec, max_samples=2001).n == 2001
+    with pytest.raises(ValueError, match=r"road spec 'iso8608.*': length 100 m / dx 0.05 m makes "
+                                         r'2001 samples, more than the 2000 allowed here'):
+        parse_road_spec(spec, max_samples=2000)
+    # Checked before generating: 1e7 samples would take seconds, the refusal takes none.
+    with pytest.raises(ValueError, match='10000001 samples'):
+        parse_road_spec('iso8608:class=C,length=1e4,dx=0.001', max_samples=10 ** 6)
+    # csv: counted once loaded and resampled; analytic terms are not gridded.
+    f = tmp_path / 'p.csv'
+    f.write_text(''.join(f'{k},{0.001 * k}\n' for k in range(11)))
+    assert parse_road_spec(f'csv:path={f}', max_samples=11).n == 11
+    with pytest.raises(ValueError, match='21 samples, more than the 20 allowed'):
+        parse_road_spec(f'csv:path={f},dx=0.5 + bump:height=1,length=1', max_samples=20)
+    assert parse_road_spec('harmonic:amplitude=1,wavelength=1e-3', max_samples=2)
+
+
+def test_resolve_path_chooses_the_csv_file(tmp_path):
+    f = tmp_path / 'real.csv'
+    f.write_text(''.join(f'{k},{0.001 * k}\n' for k in range(11)))
+    asked = []
+
+    def resolve(text):
+        asked.append(text)
+        if text != 'alias.csv':
+            raise ValueError(f'{text!r} not found')
+        return str(f)
+    road = parse_road_spec('csv:path=alias.csv + flat', resolve_path=resolve)
+    np.testing.assert_array_equal(road.elevation(np.arange(11.0)), 0.001 * np.arange(11))
+    with pytest.raises(ValueError, match=r"^road spec 'csv:path=x.csv': 'x.csv' not found$"):
+        parse_road_spec('csv:path=x.csv', resolve_path=resolve)
+    assert asked == ['alias.csv', 'x.csv']
+
+
 # -- CSV ------------------------------------------------------------------------------------------
 
 def _write(tmp_path, text, name='p.csv'):

@@ -3,7 +3,8 @@
 Covers: a subscriber created after the node still gets the whole (chunked) road; the decoded
 profile equals the road core's output for the same parameters; a parameter change publishes a
 new road with a newer stamp; invalid changes are rejected with a reason and the old road kept;
-descriptors, params file, start-up errors; and the generic parameter table helpers.
+descriptors, params file, start-up errors; the ``spec`` parameter (vload-sim's road, sampled on
+the node grid); and the generic parameter table helpers.
 """
 import os
 
@@ -21,7 +22,9 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E
 from sensor_msgs.msg import PointCloud2  # noqa: E402
 
 from vload_ros import roughness_node as rn  # noqa: E402
+from vload_ros.cli import sim as vload_sim  # noqa: E402
 from vload_ros.core import road as core_road  # noqa: E402
+from vload_ros.core.roadspec import parse_road_spec  # noqa: E402
 from vload_ros.ros import parameters as P  # noqa: E402
 from vload_ros.ros.conversions import RoadAssembler  # noqa: E402
 
@@ -140,6 +143,17 @@ def test_parameter_change_publishes_newer_road(node_and_listener, ros_executor):
     (dict(type='csv', file='/nonexistent/profile.csv'), ['file', 'not found']),
     (dict(waviness=float('nan')), ['waviness']),
     (dict(seed=1.5), ['Wrong parameter type']),  # rclpy's static typing
+    # spec: the parser's one-line message, prefixed by the parameter
+    (dict(spec='bump:height=0.1'), ["spec: road spec 'bump:height=0.1': missing key 'length'"]),
+    (dict(spec='gravel:depth=1'), ['spec', "unknown road type 'gravel'"]),
+    (dict(spec='flat + bump:height=nan,length=1'), ['spec', 'height', 'finite']),
+    (dict(spec='harmonic:amplitude=0.01,omega=10'), ['spec', 'omega', 'speed', 'wavelength']),
+    (dict(spec='iso8608:class=C,length=100'), ['spec', 'defined on 0 .. 100 m', '0 .. 200 m']),
+    (dict(spec='iso8608:class=C,x0=5'), ['spec', 'defined on 5 .. 1005 m', 'x0']),
+    (dict(spec='csv:path=no_such_profile.csv'), ['spec', "csv path 'no_such_profile.csv'",
+                                                 'not found']),
+    (dict(spec='iso8608:class=C,length=2e4,dx=0.001'), ['spec', '20000001 samples', '1000000']),
+    (dict(spec=3), ['Wrong parameter type']),
 ])
 def test_invalid_change_is_rejected_and_old_road_kept(node_and_listener, ros_executor, params,
                                                       in_reason):
@@ -220,14 +234,22 @@ def test_invalid_startup_parameters_raise(ros_context):
         rn.RoughnessNode(context=ros_context, parameter_overrides=_overrides(type='csv'))
     with pytest.raises(ValueError, match='Nyquist'):
         rn.RoughnessNode(context=ros_context, parameter_overrides=_overrides(dx=1.0))
+    with pytest.raises(ValueError, match="^road spec 'ramp:height=0.1': missing key 'length'"):
+        rn.RoughnessNode(context=ros_context, parameter_overrides=_overrides(
+            spec='flat + ramp:height=0.1'))
 
 
-def test_main_exits_nonzero_on_invalid_parameters(monkeypatch):
+@pytest.mark.parametrize('ros_args, message', [
+    (['-p', 'type:=csv', '-p', 'file:=/nonexistent.csv'], "file '/nonexistent.csv' not found"),
+    (['-p', 'spec:=flat + ramp:height=0.1'], "road spec 'ramp:height=0.1': missing key 'length'"),
+])
+def test_main_exits_nonzero_on_invalid_parameters(capfd, ros_args, message):
     # main() owns the default context: run it only when no other test holds it.
-    code = rn.main(args=['roughness_node', '--ros-args', '-p', 'type:=csv', '-p',
-                         'file:=/nonexistent.csv'])
+    code = rn.main(args=['roughness_node', '--ros-args', *ros_args])
     assert code == 1
     assert not rclpy.ok()
+    fatal = [line for line in capfd.readouterr().err.splitlines() if 'FATAL' in line]
+    assert len(fatal) == 1 and message in fatal[0], fatal
 
 
 def test_summary_line_names_type_class_length_rms_iri(make_node, caplog):
@@ -235,6 +257,153 @@ def test_summary_line_names_type_class_length_rms_iri(make_node, caplog):
     text = node.road.summary()
     for part in ('iso8608 class C', 'length 200 m', 'rms', 'mm', 'IRI', 'm/km'):
         assert part in text, text
+
+
+# --------------------------------------------------------------------------------------------------
+# spec: a vload-sim road specification, sampled on the node's x0/length/dx grid
+# --------------------------------------------------------------------------------------------------
+
+# Superposition of a gridded random road and analytic terms, including a ramp (no `type` has one).
+SUPERPOSED = ('iso8608:class=C,seed=3 + bump:height=0.05,length=0.5,at=100 '
+              '+ ramp:height=0.1,length=20,at=150')
+
+
+def _grid(x0, length, dx):
+    return x0 + dx * np.arange(int(np.floor(length / dx + 1e-9)) + 1)
+
+
+@pytest.mark.parametrize('spec, grid', [
+    (SUPERPOSED, dict(x0=10.0, length=150.0, dx=0.05)),
+    # off the term's own grid (x0, dx): the samples are the core's interpolation, as in vload-sim
+    (SUPERPOSED, dict(x0=3.33, length=57.1, dx=0.07)),
+    ('harmonic:amplitude=0.004,wavelength=3.1,phase=0.2 + step:height=-0.02,at=-4',
+     dict(x0=-25.0, length=40.0, dx=0.1)),
+    ('iso8608:class=D,seed=11,length=300,dx=0.1,x0=-50', dict(x0=-40.0, length=250.0, dx=0.1)),
+])
+def test_spec_road_is_the_parsed_road_on_the_node_grid(node_and_listener, ros_executor, spec,
+                                                       grid):
+    node, listener = node_and_listener(spec=spec, **grid)
+    assert spin_until(ros_executor, lambda: listener.roads, TIMEOUT_S), listener.errors
+    road = listener.roads[-1]
+    x = _grid(**grid)
+    # vload-sim parses with its speed; no term here needs one, so the road is the same.
+    ref = parse_road_spec(spec, speed=20.0)
+    np.testing.assert_array_equal(road.x, x)
+    np.testing.assert_array_equal(road.z, ref.elevation(x))
+    assert road.info.extra['type'] == 'spec' and road.info.extra['spec'] == spec
+    assert 'road_class' not in road.info.extra  # the unused iso8608 parameters are not claimed
+    assert road.info.message.startswith(f'road spec {spec!r}: length ')
+    assert not listener.errors
+
+
+def test_spec_with_the_term_grid_publishes_the_generated_samples(node_and_listener,
+                                                                 ros_executor):
+    # The node's grid equal to the iso8608 term's (vload-sim's default 1000 m at 0.05 m): the
+    # published road is the generated profile itself, sample for sample.
+    node, listener = node_and_listener(spec='iso8608:class=B,seed=4', length=1000.0, dx=0.05,
+                                       max_points_per_msg=5000)
+    assert spin_until(ros_executor, lambda: listener.roads, TIMEOUT_S), listener.errors
+    ref = core_road.iso8608('B', length=1000.0, dx=0.05, seed=4)
+    np.testing.assert_array_equal(listener.roads[-1].z, ref.z)
+    np.testing.assert_array_equal(listener.roads[-1].x, ref.x)
+    # which is what the road gives at its own samples, up to the interpolant's rounding
+    np.testing.assert_allclose(ref.elevation(ref.x), ref.z, rtol=0, atol=1e-14)
+
+
+def test_spec_road_equals_the_road_vload_sim_drives(node_and_listener, ros_executor, tmp_path):
+    # The point of the parameter: vload-sim --road SPEC and roughness_node spec:=SPEC are one
+    # road.  vload-sim's wheel input y at its wheel chainage x, with v dt = the node's dx so that
+    # every wheel position is a published sample.
+    node, listener = node_and_listener(spec=SUPERPOSED, x0=10.0, length=150.0, dx=0.05)
+    assert spin_until(ros_executor, lambda: listener.roads, TIMEOUT_S), listener.errors
+    road = listener.roads[-1]
+    out = tmp_path / 'sim.npz'
+    assert vload_sim.main(['--model', 'qcm', '--road', SUPERPOSED, '--speed', '20', '--dt',
+                           '0.0025', '--duration', '7.5', '--start-x', '10', '--quiet', '--out',
+                           str(out)]) == 0
+    sim = np.load(out)
+    wheel_x, wheel_y = sim['x_wheel'], sim['y_wheel']
+    assert wheel_x.size == 3001 and wheel_x[-1] == pytest.approx(160.0)
+    k = np.rint((wheel_x - road.x[0]) / 0.05).astype(int)
+    np.testing.assert_allclose(road.x[k], wheel_x, rtol=0, atol=1e-9)
+    # Same road, same chainage up to rounding of x = x0 + v t: equal to far below the ~1e-2 m
+    # of the road's own variation (another seed or grid would miss by millimetres).
+    np.testing.assert_allclose(road.z[k], wheel_y, rtol=0, atol=1e-12)
+    assert np.ptp(wheel_y) > 0.05
+
+
+def test_same_spec_same_samples_and_the_spec_is_what_changes_them(node_and_listener, make_node,
+                                                                   ros_executor):
+    spec = 'iso8608:class=C,seed=1 + bump:height=0.05,length=0.5,at=100'
+    node, listener = node_and_listener(spec=spec)
+    assert spin_until(ros_executor, lambda: listener.roads, TIMEOUT_S), listener.errors
+    first = listener.roads[-1]
+    # A second node (own namespace) from the same parameters: the same bytes.
+    twin = make_node(rn.RoughnessNode, namespace='twin',
+                     parameter_overrides=_overrides(**dict(SMALL, spec=spec)))
+    np.testing.assert_array_equal(twin.road.profile.z, first.z)
+    # Another seed is another road; the old spec again is the first road again.
+    other = spec.replace('seed=1', 'seed=2')
+    assert node.set_parameters([Parameter('spec', value=other)])[0].successful
+    assert spin_until(ros_executor, lambda: len(listener.roads) >= 2, TIMEOUT_S)
+    assert listener.roads[-1].info.extra['spec'] == other
+    assert np.max(np.abs(listener.roads[-1].z - first.z)) > 1e-3
+    assert node.set_parameters([Parameter('spec', value=spec)])[0].successful
+    assert spin_until(ros_executor, lambda: len(listener.roads) >= 3, TIMEOUT_S)
+    assert listener.roads[-1].stamp_ns > first.stamp_ns
+    np.testing.assert_array_equal(listener.roads[-1].z, first.z)
+    # The per-type parameters are unused while spec is set; clearing it restores the type road.
+    assert node.set_parameters([Parameter('seed', value=9)])[0].successful
+    assert spin_until(ros_executor, lambda: len(listener.roads) >= 4, TIMEOUT_S)
+    np.testing.assert_array_equal(listener.roads[-1].z, first.z)
+    assert node.set_parameters([Parameter('spec', value='')])[0].successful
+    assert spin_until(ros_executor, lambda: len(listener.roads) >= 5, TIMEOUT_S)
+    np.testing.assert_array_equal(listener.roads[-1].z, _core_iso(seed=9).z)
+    assert listener.roads[-1].info.extra['type'] == 'iso8608'
+    assert 'spec' not in listener.roads[-1].info.extra
+
+
+def test_spec_csv_paths_resolve_like_file(node_and_listener, ros_executor, tmp_path,
+                                          monkeypatch):
+    x = np.arange(0.0, 60.0, 0.1)
+
+    def rows(z):
+        return ''.join(f'{float(a)!r},{float(b)!r}\n' for a, b in zip(x, z))
+    # Relative: the working directory first (where vload-sim would look) ...
+    work = tmp_path / 'work'
+    work.mkdir()
+    (work / 'measured.csv').write_text('chainage_m,elevation_m\n' + rows(0.01 * np.sin(x)))
+    monkeypatch.chdir(work)
+    spec = 'csv:path=measured.csv + bump:height=0.02,length=1,at=30'
+    node, listener = node_and_listener(spec=spec, length=50.0, dx=0.05)
+    assert spin_until(ros_executor, lambda: listener.roads, TIMEOUT_S), listener.errors
+    np.testing.assert_array_equal(listener.roads[-1].z,
+                                  parse_road_spec(spec).elevation(_grid(0.0, 50.0, 0.05)))
+    # ... then share/vload_ros/config, like the file parameter.
+    share = tmp_path / 'share'
+    (share / 'config').mkdir(parents=True)
+    (share / 'config' / 'other.csv').write_text(rows(0.02 * np.cos(x)))
+    import ament_index_python.packages as ament
+    monkeypatch.setattr(ament, 'get_package_share_directory', lambda name: str(share))
+    other = 'csv:path=other.csv'
+    r = node.set_parameters([Parameter('spec', value=other)])[0]
+    assert r.successful, r.reason
+    assert spin_until(ros_executor, lambda: len(listener.roads) >= 2, TIMEOUT_S)
+    ref = core_road.from_csv(share / 'config' / 'other.csv')
+    np.testing.assert_array_equal(listener.roads[-1].z, ref.elevation(_grid(0.0, 50.0, 0.05)))
+    # The csv's own extent bounds the grid (0 .. 59.9 m here).
+    r = node.set_parameters([Parameter('length', value=80.0)])[0]
+    assert not r.successful and 'defined on 0 .. 59.9 m' in r.reason, r.reason
+
+
+def test_spec_from_the_command_line_and_descriptor(make_node):
+    node = make_node(rn.RoughnessNode, cli_args=[
+        '--ros-args', '-p', f'spec:={SUPERPOSED}', '-p', 'length:=150', '-p', 'x0:=10.0'])
+    assert node.config.spec == SUPERPOSED
+    assert node.road.summary().startswith(f'road spec {SUPERPOSED!r}')
+    d = node.describe_parameter('spec')
+    assert d.type == ParameterType.PARAMETER_STRING and 'vload-sim' in d.description
+    assert not d.read_only
 
 
 # --------------------------------------------------------------------------------------------------

@@ -7,6 +7,10 @@ largest allowed road, so a subscriber started later still gets the whole road.  
 a new, strictly increasing ``header.stamp`` shared by its chunks; a ``road/info`` DiagnosticStatus
 after the chunks announces chunk count, points and a summary (see vload_ros.ros.conversions).
 
+A non-empty ``spec`` parameter replaces ``type`` and the per-type parameters by a road
+specification in vload-sim's grammar (vload_ros.core.roadspec: superpositions, ramps, ...): the
+same string gives the same road as ``vload-sim --road``, sampled on the node's x0/length/dx grid.
+
 A parameter change (``ros2 param set``, or set_parameters from code) rebuilds and republishes the
 road; an invalid change is rejected with the reason (parameter and unit) and the old road stays.
 No physics here: the road, its rms and IRI come from the core.
@@ -27,6 +31,7 @@ from sensor_msgs.msg import PointCloud2
 
 from vload_ros.core import iri as core_iri
 from vload_ros.core import road as core_road
+from vload_ros.core.roadspec import parse_road_spec
 from vload_ros.ros.conversions import (profile_to_pointcloud2, road_info_msg, stamp_to_msg,
                                        stamp_to_ns)
 from vload_ros.ros.node_main import run_node
@@ -43,6 +48,9 @@ INFO_TOPIC = 'road/info'
 
 PARAMS = ParamTable((
     ParamSpec('type', 'iso8608', 'road type', '', choices=ROAD_TYPES),
+    ParamSpec('spec', '', "road specification as vload-sim --road takes it (e.g. "
+              "'iso8608:class=C,seed=1 + bump:height=0.05,length=0.5,at=100'), sampled on the "
+              "x0/length/dx grid; non-empty: replaces type and the per-type parameters", ''),
     # ISO 8608 random road
     ParamSpec('road_class', 'C', 'ISO 8608 class (A best .. H worst)', '',
               choices=tuple('ABCDEFGH')),
@@ -54,7 +62,7 @@ PARAMS = ParamTable((
               '(<= 1 / (2 dx))', 'cycles/m', (1e-3, 500.0)),
     ParamSpec('seed', 0, 'random seed of the ISO 8608 phases (same seed, same road)', '-',
               (0, 2**31 - 1)),
-    # grid (iso8608 and the sampled analytic roads; csv keeps its own grid)
+    # grid (iso8608, spec and the sampled analytic roads; csv keeps its own grid)
     ParamSpec('length', 1000.0, 'road length', 'm', (0.01, 1.0e5)),
     ParamSpec('dx', 0.05, 'sample spacing of the published profile', 'm', (1e-3, 10.0)),
     ParamSpec('x0', 0.0, 'chainage of the first sample', 'm', (-1.0e7, 1.0e7)),
@@ -95,13 +103,24 @@ class RoadBuild:
     def summary(self) -> str:
         """Return the one-line log text: type, class, length, rms and IRI."""
         c = self.config
-        kind = f'iso8608 class {c.road_class}' if c.type == 'iso8608' else c.type
+        if _uses_spec(c):
+            kind = f'spec {c.spec.strip()!r}'
+        elif c.type == 'iso8608':
+            kind = f'iso8608 class {c.road_class}'
+        else:
+            kind = c.type
         iri = f'{self.iri:.2f} m/km' if math.isfinite(self.iri) else 'n/a'
         return (f'road {kind}: length {self.profile.length:g} m ({self.profile.n} points, dx '
                 f'{self.profile.dx:g} m), rms {1000.0 * self.rms:.2f} mm, IRI {iri}')
 
 
-def _resolve_csv(path: str) -> str:
+def _uses_spec(config) -> bool:
+    """True if the road comes from the ``spec`` parameter (blank means: not used)."""
+    return bool(config.spec.strip())
+
+
+def _resolve_csv(path: str, what: str = 'file') -> str:
+    """Return the csv file ``path`` names: as given (working directory), else in share/config."""
     if not path:
         raise ValueError("file is empty: type csv needs a profile (chainage m, elevation m)")
     candidates = [os.path.expanduser(path)]
@@ -115,7 +134,36 @@ def _resolve_csv(path: str) -> str:
     for c in candidates:
         if os.path.isfile(c):
             return c
-    raise ValueError(f'file {path!r} not found (looked in {", ".join(candidates)})')
+    raise ValueError(f'{what} {path!r} not found (looked in {", ".join(candidates)})')
+
+
+def _resolve_spec_csv(path: str) -> str:
+    return _resolve_csv(path, 'csv path')
+
+
+def _sample_spec(config, n: int) -> core_road.RoadProfile:
+    """Sample the road of ``config.spec`` at x0 + k dx, k = 0 .. n - 1 (m).
+
+    The spec is parsed exactly as vload-sim does (same default length and dx of gridded terms),
+    so the samples are vload-sim's road at these chainages; the node's grid only samples it.
+    Every point must lie where the road is defined: outside a gridded term the core would hold
+    its end value, a made-up road.
+    """
+    c = config
+    if n < 2:
+        raise ValueError(f'length ({c.length:g} m) must be at least dx ({c.dx:g} m)')
+    # No vehicle speed here (speed=None refuses harmonic:omega=); a gridded term is bounded by
+    # max_points like the published road, counted before an iso8608 term is generated.
+    road = parse_road_spec(c.spec, speed=None, resolve_path=_resolve_spec_csv,
+                           max_samples=c.max_points)
+    x_last = c.x0 + (n - 1) * c.dx
+    # A rounding-level overshoot of a term's end (e.g. 1000 m as 20000 x 0.05 m) is not off road.
+    tol = 1e-6 * c.dx
+    if c.x0 < road.x_start - tol or x_last > road.x_end + tol:
+        raise ValueError(f'the spec road is defined on {road.x_start:g} .. {road.x_end:g} m, the '
+                         f'published grid x0 .. x0 + length is {c.x0:g} .. {x_last:g} m: change '
+                         f'x0 (m) or length (m), or the gridded term (its x0, length keys)')
+    return core_road.sample(road, c.x0, c.dx, n)
 
 
 def build_road(config) -> RoadBuild:
@@ -124,11 +172,14 @@ def build_road(config) -> RoadBuild:
     # Samples the generators will make (iso8608 rounds the length up to whole dx, the sampled
     # analytic roads down): checked first so that a huge request fails before allocating it.
     n = int(math.floor(c.length / c.dx + 1e-9)) + 1
-    n_gen = math.ceil(c.length / c.dx - 1e-9) + 1 if c.type == 'iso8608' else n
-    if c.type != 'csv' and n_gen > c.max_points:
+    spec = _uses_spec(c)
+    n_gen = math.ceil(c.length / c.dx - 1e-9) + 1 if c.type == 'iso8608' and not spec else n
+    if (spec or c.type != 'csv') and n_gen > c.max_points:
         raise ValueError(f'length {c.length:g} m / dx {c.dx:g} m makes {n_gen} points, more than '
                          f'max_points ({c.max_points}): raise dx (m) or shorten length (m)')
-    if c.type == 'iso8608':
+    if spec:
+        profile = _sample_spec(c, n)
+    elif c.type == 'iso8608':
         profile = core_road.iso8608(c.road_class, length=c.length, dx=c.dx, seed=c.seed,
                                     waviness=c.waviness, n_min=c.n_min, n_max=c.n_max, x0=c.x0)
     elif c.type == 'csv':
@@ -217,9 +268,13 @@ class RoughnessNode(Node):
         for msg in chunks:
             self.profile_pub.publish(msg)
         summary = built.summary()
-        extra = {'type': c.type, 'length_m': p.length, 'dx_m': p.dx, 'rms_m': built.rms,
-                 'iri_m_per_km': built.iri, 'track_y_m': c.track_y}
-        if c.type == 'iso8608':
+        spec = _uses_spec(c)
+        extra = {'type': 'spec' if spec else c.type, 'length_m': p.length, 'dx_m': p.dx,
+                 'rms_m': built.rms, 'iri_m_per_km': built.iri, 'track_y_m': c.track_y}
+        if spec:
+            # A recorded bag then says what the road was: the string reproduces it.
+            extra['spec'] = c.spec.strip()
+        elif c.type == 'iso8608':
             extra.update(road_class=c.road_class, seed=c.seed, waviness=c.waviness,
                          n_min_cycles_per_m=c.n_min, n_max_cycles_per_m=c.n_max)
         elif c.type == 'csv':

@@ -25,12 +25,17 @@ numbers.
 Superposed terms become a :class:`~vload_ros.core.road.SuperposedRoad` that evaluates each term on
 its own: analytic terms (harmonic, bump, step, ramp) stay exact, nothing is resampled.
 Every error is a ValueError with a one-line message naming the term and key.
+
+Callers without a vehicle speed (roughness_node) pass ``speed=None``: ``harmonic:omega=`` is then
+refused.  ``resolve_path`` lets a caller search csv files its own way, ``max_samples`` bounds each
+gridded term below the road core's own limit (a node cannot afford 800 MB per parameter change).
 """
 
 from __future__ import annotations
 
 import math
 import re
+from typing import Callable
 
 from vload_ros.core import road as _road
 
@@ -111,7 +116,14 @@ def _parse_term(term: str) -> tuple[str, dict[str, str]]:
     return rtype, keys
 
 
-def _build(term: str, rtype: str, keys: dict[str, str], speed, default_length, default_dx):
+def _check_samples(n: int, max_samples, what: str) -> None:
+    if max_samples is not None and n > max_samples:
+        raise ValueError(f'{what} makes {n} samples, more than the {max_samples} allowed here: '
+                         'use a larger dx (m) or a shorter length (m)')
+
+
+def _build(term: str, rtype: str, keys: dict[str, str], speed, default_length, default_dx,
+           resolve_path, max_samples):
     units = ROAD_TYPES[rtype]
     num = {k: _number(term, k, v, units[k]) for k, v in keys.items()
            if units[k] not in ('', 'int')}
@@ -122,7 +134,10 @@ def _build(term: str, rtype: str, keys: dict[str, str], speed, default_length, d
             if ('wavelength' in num) == ('omega' in num):
                 raise ValueError('give exactly one of wavelength (m) or omega (rad/s)')
             if 'omega' in num:
-                if speed is None or not (math.isfinite(float(speed)) and float(speed) > 0.0):
+                if speed is None:
+                    raise ValueError('omega (rad/s) needs a vehicle speed (m/s) and none is '
+                                     'known here: give wavelength (m) instead')
+                if not (math.isfinite(float(speed)) and float(speed) > 0.0):
                     raise ValueError(f'omega (rad/s) needs a vehicle speed > 0 m/s, got {speed!r}')
                 if num['omega'] <= 0.0:
                     raise ValueError(f"omega must be > 0 rad/s, got {keys['omega']}")
@@ -137,13 +152,17 @@ def _build(term: str, rtype: str, keys: dict[str, str], speed, default_length, d
                     seed = int(keys['seed'])
                 except ValueError:
                     raise ValueError(f"seed = {keys['seed']!r} is not an integer") from None
-            return _road.iso8608(keys['class'], seed=seed,
-                                 length=num.get('length', default_length),
-                                 dx=num.get('dx', default_dx),
-                                 waviness=num.get('waviness', 2.0),
-                                 n_min=num.get('n_min', _road.ISO8608_N_MIN),
-                                 n_max=num.get('n_max', _road.ISO8608_N_MAX),
-                                 x0=num.get('x0', 0.0), gd0=num.get('gd0'))
+            params = _road.ISO8608Params(road_class=keys['class'], seed=seed,
+                                         length=num.get('length', default_length),
+                                         dx=num.get('dx', default_dx),
+                                         waviness=num.get('waviness', 2.0),
+                                         n_min=num.get('n_min', _road.ISO8608_N_MIN),
+                                         n_max=num.get('n_max', _road.ISO8608_N_MAX),
+                                         x0=num.get('x0', 0.0), gd0=num.get('gd0'))
+            # Counted before generating (iso8608's own count: ceil(length / dx) + 1 samples).
+            _check_samples(math.ceil(params.length / params.dx - 1e-9) + 1, max_samples,
+                           f'length {params.length:g} m / dx {params.dx:g} m')
+            return _road.generate_iso8608(params)
         if rtype == 'bump':
             return _road.BumpRoad(num['height'], num['length'], num.get('at', 0.0))
         if rtype == 'step':
@@ -151,7 +170,12 @@ def _build(term: str, rtype: str, keys: dict[str, str], speed, default_length, d
         if rtype == 'ramp':
             return _road.RampRoad(num['height'], num['length'], num.get('at', 0.0))
         if rtype == 'csv':
-            return _road.from_csv(keys['path'], dx=num.get('dx'))
+            path = keys['path'] if resolve_path is None else resolve_path(keys['path'])
+            profile = _road.from_csv(path, dx=num.get('dx'))
+            # Known only once loaded; the core's own limits bound the file and the resampling.
+            _check_samples(profile.n, max_samples, f'the profile ({profile.length:g} m at dx '
+                                                   f'{profile.dx:g} m)')
+            return profile
     except ValueError as exc:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise ValueError(f"road spec '{term}': {msg}") from None
@@ -160,13 +184,21 @@ def _build(term: str, rtype: str, keys: dict[str, str], speed, default_length, d
 
 def parse_road_spec(spec: str, speed: float | None = None, *,
                     default_length: float = DEFAULT_LENGTH,
-                    default_dx: float = DEFAULT_DX) -> _road.Road:
+                    default_dx: float = DEFAULT_DX,
+                    resolve_path: Callable[[str], str] | None = None,
+                    max_samples: int | None = None) -> _road.Road:
     """Parse ``TYPE[:key=value,...][+TYPE...]`` into a Road (see the module docstring).
 
     :param spec: the specification
-    :param speed: vehicle speed, m/s; only needed by ``harmonic:omega=...``
+    :param speed: vehicle speed, m/s; only needed by ``harmonic:omega=...`` (None: unknown, such
+        a term is refused)
     :param default_length: length of gridded generated roads without a ``length`` key, m
     :param default_dx: spacing of gridded generated roads without a ``dx`` key, m
+    :param resolve_path: ``resolve_path(text) -> file`` for each csv ``path`` (e.g. a search
+        path; ValueError if not found), or None to open the text as given (relative to the
+        working directory)
+    :param max_samples: most samples of one gridded term (iso8608: counted before generating;
+        csv: once loaded), or None for the road core's own limit
     :raises ValueError: one-line message naming the bad term, key or value
     """
     if not isinstance(spec, str):
@@ -182,7 +214,8 @@ def parse_road_spec(spec: str, speed: float | None = None, *,
         if not t:
             raise ValueError(f"road spec '{spec.strip()}': empty term around '+'")
         rtype, keys = _parse_term(t)
-        roads.append(_build(t, rtype, keys, speed, default_length, default_dx))
+        roads.append(_build(t, rtype, keys, speed, default_length, default_dx, resolve_path,
+                            max_samples))
     if len(roads) == 1:
         return roads[0]
     return _road.SuperposedRoad(roads)

@@ -296,6 +296,20 @@ def test_spec_road_is_the_parsed_road_on_the_node_grid(node_and_listener, ros_ex
     assert not listener.errors
 
 
+def test_multi_line_spec_is_one_line_in_info_and_log(node_and_listener, ros_executor):
+    # A YAML block scalar keeps its newlines; the road, road/info and the log stay one line.
+    spec = 'harmonic:amplitude=0.004,wavelength=3.1\n  + step:height=-0.02,at=4\n'
+    one_line = 'harmonic:amplitude=0.004,wavelength=3.1 + step:height=-0.02,at=4'
+    node, listener = node_and_listener(spec=spec, x0=0.0, length=20.0, dx=0.1)
+    assert spin_until(ros_executor, lambda: listener.roads, TIMEOUT_S), listener.errors
+    road = listener.roads[-1]
+    np.testing.assert_array_equal(road.z, parse_road_spec(one_line).elevation(road.x))
+    assert road.info.extra['spec'] == one_line
+    assert road.info.message.startswith(f'road spec {one_line!r}: length ')
+    bad = node.set_parameters([Parameter('spec', value='harmonic:amplitude=0.004,\nwavelength=x')])
+    assert not bad[0].successful and '\n' not in bad[0].reason, bad[0].reason
+
+
 def test_spec_with_the_term_grid_publishes_the_generated_samples(node_and_listener,
                                                                  ros_executor):
     # The node's grid equal to the iso8608 term's (vload-sim's default 1000 m at 0.05 m): the

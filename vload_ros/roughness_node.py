@@ -104,7 +104,7 @@ class RoadBuild:
         """Return the one-line log text: type, class, length, rms and IRI."""
         c = self.config
         if _uses_spec(c):
-            kind = f'spec {c.spec.strip()!r}'
+            kind = f'spec {spec_text(c)!r}'
         elif c.type == 'iso8608':
             kind = f'iso8608 class {c.road_class}'
         else:
@@ -114,9 +114,18 @@ class RoadBuild:
                 f'{self.profile.dx:g} m), rms {1000.0 * self.rms:.2f} mm, IRI {iri}')
 
 
+def spec_text(config) -> str:
+    """``config.spec`` on one line: each run of whitespace (a YAML block's newlines) as one space.
+
+    Log lines, rejection reasons and ``road/info`` then stay one line each; the grammar treats
+    any whitespace as a separator, so the road is the same.
+    """
+    return ' '.join(config.spec.split())
+
+
 def _uses_spec(config) -> bool:
     """True if the road comes from the ``spec`` parameter (blank means: not used)."""
-    return bool(config.spec.strip())
+    return bool(spec_text(config))
 
 
 def _resolve_csv(path: str, what: str = 'file') -> str:
@@ -154,7 +163,7 @@ def _sample_spec(config, n: int) -> core_road.RoadProfile:
         raise ValueError(f'length ({c.length:g} m) must be at least dx ({c.dx:g} m)')
     # No vehicle speed here (speed=None refuses harmonic:omega=); a gridded term is bounded by
     # max_points like the published road, counted before an iso8608 term is generated.
-    road = parse_road_spec(c.spec, speed=None, resolve_path=_resolve_spec_csv,
+    road = parse_road_spec(spec_text(c), speed=None, resolve_path=_resolve_spec_csv,
                            max_samples=c.max_points)
     x_last = c.x0 + (n - 1) * c.dx
     # A rounding-level overshoot of a term's end (e.g. 1000 m as 20000 x 0.05 m) is not off road.
@@ -273,7 +282,7 @@ class RoughnessNode(Node):
                  'rms_m': built.rms, 'iri_m_per_km': built.iri, 'track_y_m': c.track_y}
         if spec:
             # A recorded bag then says what the road was: the string reproduces it.
-            extra['spec'] = c.spec.strip()
+            extra['spec'] = spec_text(c)
         elif c.type == 'iso8608':
             extra.update(road_class=c.road_class, seed=c.seed, waviness=c.waviness,
                          n_min_cycles_per_m=c.n_min, n_max_cycles_per_m=c.n_max)

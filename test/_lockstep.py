@@ -123,3 +123,27 @@ class Lockstep:
         spin_until(self.executor, lambda: bool(self.diag()) and predicate(self.diag()),
                    timeout_s)
         return self.diag()
+
+
+def start_vehicle(make_node, executor, road, helper_name, model='hcm4', **params):
+    """A vehicle_node (use_sim_time, ``model``) on ``road``, and its started ``Lockstep``.
+
+    ``params`` override speed 20 m/s, start_x 5 m and dt 1 ms; ``helper_name`` names the helper
+    node that publishes the road and the clock. The Lockstep's ``node`` is the vehicle_node and
+    ``t0`` the clock value it started at.
+    """
+    from rclpy.parameter import Parameter
+
+    from _road_source import RoadSource
+    from vload_ros.vehicle_node import VehicleNode
+
+    helper = make_node(helper_name)
+    wheels = ('wheel',) if model in ('1dof', 'qcm') else ('front', 'rear')
+    lock = Lockstep(helper, executor, wheels=wheels)
+    values = dict(use_sim_time=True, model=model, speed=20.0, start_x=5.0, dt=0.001)
+    values.update(params)
+    lock.node = make_node(VehicleNode, parameter_overrides=[
+        Parameter(k, value=v) for k, v in values.items()])
+    RoadSource(helper).publish(road, 1)
+    lock.t0 = lock.start()
+    return lock

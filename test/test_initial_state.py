@@ -352,22 +352,11 @@ def lockstep(make_node, ros_executor):
     """vehicle_node (use_sim_time, hcm4) on ``road`` with ``params``, driven by Lockstep."""
     from ros_helpers import import_rclpy
     import_rclpy()
-    from rclpy.parameter import Parameter
-
-    from _lockstep import Lockstep
-    from _road_source import RoadSource
-    from vload_ros.vehicle_node import VehicleNode
+    from _lockstep import start_vehicle
 
     def factory(road, **params):
-        helper = make_node('initial_state_helper')
-        lock = Lockstep(helper, ros_executor, wheels=('front', 'rear'))
-        values = dict(use_sim_time=True, model='hcm4', speed=SPEED, start_x=START_X, dt=DT)
-        values.update(params)
-        lock.node = make_node(VehicleNode, parameter_overrides=[
-            Parameter(k, value=v) for k, v in values.items()])
-        RoadSource(helper).publish(road, 1)
-        lock.t0 = lock.start()
-        return lock
+        params = dict(dict(speed=SPEED, start_x=START_X, dt=DT), **params)
+        return start_vehicle(make_node, ros_executor, road, 'initial_state_helper', **params)
     return factory
 
 

@@ -109,23 +109,10 @@ def test_scheduler_invariants_over_any_clock_history(dt_ns, offset, max_steps, l
 @pytest.fixture
 def lockstep(make_node, ros_executor):
     """A factory: vehicle_node (use_sim_time) on ``road`` with ``params``, driven by Lockstep."""
-    from rclpy.parameter import Parameter
-
-    from _lockstep import Lockstep
-    from _road_source import RoadSource
-    from vload_ros.vehicle_node import VehicleNode
+    from _lockstep import start_vehicle
 
     def factory(road, model='hcm4', **params):
-        helper = make_node('node_clock_helper')
-        wheels = ('wheel',) if model in ('1dof', 'qcm') else ('front', 'rear')
-        lock = Lockstep(helper, ros_executor, wheels=wheels)
-        values = dict(use_sim_time=True, model=model, speed=20.0, start_x=5.0, dt=0.001)
-        values.update(params)
-        lock.node = make_node(VehicleNode, parameter_overrides=[
-            Parameter(k, value=v) for k, v in values.items()])
-        RoadSource(helper).publish(road, 1)
-        lock.t0 = lock.start()
-        return lock
+        return start_vehicle(make_node, ros_executor, road, 'node_clock_helper', model, **params)
     return factory
 
 

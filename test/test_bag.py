@@ -86,3 +86,22 @@ def test_bag2csv_errors(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.startswith('vload-bag2csv: error:') and len(err.strip().splitlines()) == 1
     assert not (tmp_path / 'x.csv').exists()
+
+
+def test_export_csv_failing_mid_write_leaves_no_file(tmp_path, monkeypatch):
+    from vload_ros.ros import bag as bag_module
+
+    class DiskFull(float):
+        def __repr__(self):
+            raise OSError(28, 'No space left on device')
+
+    rows = {k * MS: {'x_front': float(k), 'F_front': 1.0} for k in range(5)}
+    rows[3 * MS]['F_front'] = DiskFull(1.0)                   # the 4th row fails to be written
+    monkeypatch.setattr(bag_module, 'read_contact_loads', lambda bag, namespace=None:
+                        (['front'], rows))
+    out = tmp_path / 'loads.csv'
+    with pytest.raises(OSError, match='No space'):
+        bag_module.export_csv('unused', out)
+    assert list(tmp_path.iterdir()) == []                     # neither loads.csv nor its .part
+    rows[3 * MS]['F_front'] = 1.0
+    assert bag_module.export_csv('unused', out) == 5 and load_columns(out)['F_front'].size == 5

@@ -30,6 +30,17 @@ def test_lift_off_across_windows_counted_once():
     assert np.isnan(stats.summary(0).mean) and stats.summary(0).samples == 0
 
 
+def test_a_tyre_in_the_air_at_its_first_sample_has_not_lifted_off():
+    stats = RunningLoadStats(2)
+    stats.add(0, [0.0, 0.0, 4.0, 0.0])       # starts in the air, lands, lifts off once
+    stats.add(1, [0.0])
+    stats.add(1, [3.0, 0.0])                 # chunk by chunk: the first sample counts once only
+    assert [stats.summary(i).lift_offs for i in range(2)] == [1, 1]
+    stats.grow(3)
+    stats.add(2, [0.0, 1.0])                 # a new tyre starts unseen, too
+    assert stats.summary(2).lift_offs == 0
+
+
 def test_grow_keeps_contact_state():
     stats = RunningLoadStats(1)
     stats.add(0, [1.0, 0.0])

@@ -1,7 +1,8 @@
 """Running statistics of tyre contact forces: mean, std, DLC, min, max, lift-offs.
 
 Shared by ``vload-sim``'s summary and the live ``load_monitor``. DLC (dynamic load coefficient) is
-std / mean of the contact force. A lift-off is a transition from contact to no contact.
+std / mean of the contact force. A lift-off is a transition from contact to no contact: a tyre
+already in the air at its first sample has not lifted off (it starts there).
 """
 from __future__ import annotations
 
@@ -35,6 +36,8 @@ class RunningLoadStats:
         self.n_wheels = int(n_wheels)
         self.shift = np.zeros(self.n_wheels) if shift is None else np.asarray(shift, float).copy()
         self._in_contact = np.ones(self.n_wheels, dtype=bool)
+        # False until a tyre's first sample: that sample has no predecessor to lift off from.
+        self._seen = np.zeros(self.n_wheels, dtype=bool)
         self.reset()
 
     def reset(self) -> None:
@@ -54,6 +57,7 @@ class RunningLoadStats:
             raise ValueError('grow() cannot remove tyres')
         self.shift = np.concatenate([self.shift, np.zeros(extra)])
         self._in_contact = np.concatenate([self._in_contact, np.ones(extra, dtype=bool)])
+        self._seen = np.concatenate([self._seen, np.zeros(extra, dtype=bool)])
         self.n_wheels = int(n_wheels)
         self.reset()
 
@@ -69,9 +73,11 @@ class RunningLoadStats:
         self.s2[wheel] += np.dot(d, d)
         self.fmin[wheel] = min(self.fmin[wheel], f.min())
         self.fmax[wheel] = max(self.fmax[wheel], f.max())
-        prev = np.concatenate([[self._in_contact[wheel]], c[:-1]])
+        first = self._in_contact[wheel] if self._seen[wheel] else c[0]
+        prev = np.concatenate([[first], c[:-1]])
         self.lift_offs[wheel] += int(np.count_nonzero(prev & ~c))
         self._in_contact[wheel] = c[-1]
+        self._seen[wheel] = True
 
     def summary(self, wheel: int) -> LoadSummary:
         """Statistics of tyre ``wheel`` since the last reset (NaN without samples)."""

@@ -120,14 +120,19 @@ def export_csv(bag, out: str | os.PathLike, namespace: str | None = None) -> int
     columns = ['t'] + [c for w in wheels for c in (f'x_{w}', f'F_{w}')]
     out = Path(out)
     tmp = out.with_name('.' + out.name + '.part')
-    with open(tmp, 'w', encoding='utf-8') as fh:
-        fh.write(','.join(columns) + '\n')
-        for stamp in sorted(rows):
-            row = rows[stamp]
-            fields = [repr(stamp * 1e-9)] + [
-                repr(row[c]) if c in row else '' for c in columns[1:]]
-            fh.write(','.join(fields) + '\n')
-    os.replace(tmp, out)
+    try:
+        with open(tmp, 'w', encoding='utf-8') as fh:
+            fh.write(','.join(columns) + '\n')
+            for stamp in sorted(rows):
+                row = rows[stamp]
+                fields = [repr(stamp * 1e-9)] + [
+                    repr(row[c]) if c in row else '' for c in columns[1:]]
+                fh.write(','.join(fields) + '\n')
+        os.replace(tmp, out)
+    except BaseException:
+        # A full disk (or Ctrl-C) mid-write leaves neither a partial file nor the temporary one.
+        tmp.unlink(missing_ok=True)
+        raise
     return len(rows)
 
 

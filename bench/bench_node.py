@@ -97,6 +97,9 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--seconds', type=float, default=60.0)
     ap.add_argument('--lockstep-steps', type=int, default=20000)
+    ap.add_argument('--subscribe-all', action='store_true',
+                    help='subscribe here to every load and body topic (as a recorder would), '
+                         'not only to the front wrench')
     ap.add_argument('--floor-seconds', type=float, default=None,
                     help='length of the bare tick loop run after each real-time window, s '
                          '(default: --seconds; 0: none)')
@@ -123,10 +126,11 @@ def main():
     from ament_index_python.packages import get_package_prefix
     from builtin_interfaces.msg import Time
     from diagnostic_msgs.msg import DiagnosticArray
-    from geometry_msgs.msg import WrenchStamped
+    from geometry_msgs.msg import AccelStamped, PointStamped, WrenchStamped
+    from nav_msgs.msg import Odometry
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import JointState
+    from sensor_msgs.msg import JointState, PointCloud2
 
     from ros_helpers import ros_child_env
 
@@ -150,6 +154,18 @@ def main():
         sub = node.create_subscription(
             WrenchStamped, f'{ns}/contact/front/wrench',
             lambda m: counts.__setitem__('front', counts['front'] + 1), qos)
+        extra_subs = []
+        if args.subscribe_all:
+            # Every other per-step and per-tick topic, matched like a rosbag2 recorder would be
+            # (raw: this process does not pay for deserializing them).
+            for msg_type, topic in ((PointStamped, 'contact/front/point'),
+                                    (WrenchStamped, 'contact/rear/wrench'),
+                                    (PointStamped, 'contact/rear/point'),
+                                    (PointCloud2, 'contact/footprint'),
+                                    (JointState, 'body/joint_states'),
+                                    (AccelStamped, 'body/accel'), (Odometry, 'odom')):
+                extra_subs.append(node.create_subscription(
+                    msg_type, f'{ns}/{topic}', lambda _m: None, qos, raw=True))
         veh = start(os.path.join(exe, 'vehicle_node'),
                     ['-r', f'__ns:={ns}', '-r', 'road/profile:=/road/profile',
                      '-r', 'road/info:=/road/info',
@@ -177,6 +193,8 @@ def main():
                 for d in diags for s in d.status if s.name.startswith(f'{ns}/')]
         stop(veh)
         node.destroy_subscription(sub)
+        for extra in extra_subs:
+            node.destroy_subscription(extra)
         if len(mine) < 2:
             sys.exit('too few diagnostics received')
         first, last = mine[0], mine[-1]
@@ -188,6 +206,8 @@ def main():
         cpu = 100.0 * (c1 - c0) / (w1 - w0)
         late_pct = 100.0 * late / max(steps, 1)
         shown = ', '.join(f'{k} {v}' for k, v in settings.items()) or 'node defaults'
+        if args.subscribe_all:
+            shown += '; every topic subscribed here'
         print(f'real time [{label}: {shown}], hcm4, dt 1 ms, 1 kHz, every topic (footprint on), '
               f'{w1 - w0:.1f} s:')
         print(f'  real-time factor (steps x dt / wall between the first and last diagnostics): '

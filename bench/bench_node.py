@@ -8,7 +8,9 @@ processes from the colcon install tree (as `ros2 run` would), then
    a warning in /tmp/vload_bench_node.log), or once with the tuning flags given: the node's own
    diagnostics over the window (real-time factor, late ticks, wake-up latency, cost per step of
    integration / message building / publishing), the CPU time of its process from /proc (total
-   and per thread) and the wrench rate received here; then, for ``--floor-seconds`` (default:
+   and per thread) and the wrench rate received here (``--subscribe-all``: every load and body
+   topic is matched here too, as a recorder would match them; each matched reliable writer costs
+   the node more per publish); then, for ``--floor-seconds`` (default:
    as long), the machine's floor: ``_floor_ticker.py``, the tick thread's wake-up schedule and
    tuning with no ROS, spinning the node's measured cost per tick, and its late ticks;
 2. lockstep: a fresh vehicle_node with use_sim_time; this script publishes /clock as fast as the

@@ -99,6 +99,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--seconds', type=float, default=60.0)
     ap.add_argument('--lockstep-steps', type=int, default=20000)
+    ap.add_argument('--qos-reliability', default=None, choices=('reliable', 'best_effort'),
+                    help="vehicle_node's qos_reliability (this script's readers follow it)")
     ap.add_argument('--subscribe-all', action='store_true',
                     help='subscribe here to every load and body topic (as a recorder would), '
                          'not only to the front wrench')
@@ -115,9 +117,12 @@ def main():
     floor_seconds = args.seconds if args.floor_seconds is None else args.floor_seconds
     custom = {k: v for k, v in (('tick_cpu', args.tick_cpu), ('tick_priority', args.tick_priority),
                                 ('cpu_dma_latency', args.cpu_dma_latency)) if v is not None}
+    # Not a tuning flag: with it the default and tuned runs still both run.
+    qos_settings = ({'qos_reliability': args.qos_reliability} if args.qos_reliability else {})
     # Without tuning flags: the node's defaults, then its real-time tuning (see README).
     configs = ([('custom', custom)] if custom else
                [('default', {}), ('tuned', {'tick_priority': 10, 'cpu_dma_latency': 0})])
+    configs = [(label, dict(settings, **qos_settings)) for label, settings in configs]
     # Our own DDS graph: loopback only, and a domain id no other run on this machine uses now
     # (env.sh's per-user default would be shared with the user's other shells).
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
@@ -146,9 +151,13 @@ def main():
               '-p', 'footprint.enabled:=true', '-p', 'end_of_road:=wrap']
     rclpy.init(args=[])
     node = rclpy.create_node('bench_node')
-    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    # A best-effort writer matches only best-effort readers; a reliable one gets reliable readers
+    # (as a recorder's, which take the offered QoS).
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT
+                     if args.qos_reliability == 'best_effort' else ReliabilityPolicy.RELIABLE)
+    reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     diags = []
-    node.create_subscription(DiagnosticArray, '/diagnostics', diags.append, qos)
+    node.create_subscription(DiagnosticArray, '/diagnostics', diags.append, reliable)
 
     def real_time_run(label, settings):
         ns = f'/rt_{label}'
@@ -263,7 +272,7 @@ def main():
             # handshake that the node consumed a clock value (the loads of every step are
             # published on contact/*; counting them here would measure this script instead).
             got['last'] = m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec
-        node.create_subscription(JointState, '/ls/body/joint_states', on_body, qos)
+        node.create_subscription(JointState, '/ls/body/joint_states', on_body, reliable)
         clock = node.create_publisher(Clock, '/clock', 10)
         veh = start(os.path.join(exe, 'vehicle_node'),
                     ['-r', '__ns:=/ls', '-r', 'road/profile:=/road/profile',

@@ -34,8 +34,10 @@
     end_of_road: 'wrap'
     # state of the vehicle at every (re)start: rest (x = 0, x' = 0) or quasi_static (x = K^-1 K_y y, x' = K^-1 K_y y' of the road under the tyres: the tyre forces start at their static shares, no start-up transient); a change applies at the next (re)start; one of rest, quasi_static
     initial_state: 'rest'
-    # history depth of the reliable load topics [-] (read-only)
+    # history depth of the load topics [-] (read-only)
     qos_depth: 1000
+    # reliability of the load and body topics (contact/*, body/*, odom): reliable (every sample delivered; matches every subscriber) or best_effort (about half the cost of a publish to a matched reader; only best-effort subscribers match, a default (reliable) one receives nothing, and samples may be lost) (read-only); one of reliable, best_effort
+    qos_reliability: 'reliable'
     # frame of the road (contact wrenches, points, odom) (read-only)
     road_frame: 'road'
     # body frame at the centre of gravity (read-only)

@@ -1,5 +1,6 @@
 """load_monitor: finds the tyre topics and reports per-window statistics."""
 import numpy as np
+import pytest
 
 from ros_helpers import import_rclpy, spin_until
 
@@ -15,10 +16,12 @@ from vload_ros.vehicle_node import VehicleNode  # noqa: E402
 from _road_source import RoadSource  # noqa: E402
 
 
-def test_monitor_reports_static_loads_on_flat_road(make_node, ros_executor):
+@pytest.mark.parametrize('reliability', ['reliable', 'best_effort'])
+def test_monitor_reports_static_loads_on_flat_road(make_node, ros_executor, reliability):
     monitor = make_node(LoadMonitor, parameter_overrides=[Parameter('period', value=0.3)])
     helper = make_node('test_helper')
-    make_node(VehicleNode, parameter_overrides=[Parameter('model', value='hcm2')])
+    make_node(VehicleNode, parameter_overrides=[Parameter('model', value='hcm2'),
+                                                Parameter('qos_reliability', value=reliability)])
     RoadSource(helper).publish(RoadProfile(0.0, 0.1, np.zeros(5001)), 1)
 
     def full_table():

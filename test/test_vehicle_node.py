@@ -135,6 +135,30 @@ def test_flat_road_static_loads(make_node, ros_executor):
     assert odom.msgs[-1].child_frame_id == 'base_link'
 
 
+@pytest.mark.parametrize('reliability', ['reliable', 'best_effort'])
+def test_qos_reliability_of_load_and_body_topics(make_node, ros_executor, reliability):
+    helper = make_node('test_helper')
+    source = RoadSource(helper)
+    best = QoSProfile(depth=10000, reliability=ReliabilityPolicy.BEST_EFFORT)
+    wrenches = {q: Recorder(helper, WrenchStamped, 'contact/wheel/wrench', qos) for q, qos in
+                (('reliable', RELIABLE), ('best_effort', best))}
+    joints = Recorder(helper, JointState, 'body/joint_states', best)
+    node = vehicle(make_node, ('model', 'qcm'), ('speed', 10.0),
+                   ('qos_reliability', reliability))
+    source.publish(RoadProfile(0.0, 0.1, np.zeros(5001)), 1)
+    assert spin_until(ros_executor, lambda: len(wrenches['best_effort'].msgs) >= 20
+                      and joints.msgs
+                      and (reliability != 'reliable' or wrenches['reliable'].msgs), timeout_s=10)
+    wanted = (ReliabilityPolicy.BEST_EFFORT if reliability == 'best_effort'
+              else ReliabilityPolicy.RELIABLE)
+    for topic in ('contact/wheel/wrench', 'contact/wheel/point', 'body/joint_states',
+                  'body/accel', 'odom', 'contact/footprint'):
+        infos = node.get_publishers_info_by_topic(f'/{topic}')
+        assert [i.qos_profile.reliability for i in infos] == [wanted], topic
+    # A best-effort writer does not match a reliable reader (the default QoS): it gets nothing.
+    assert (len(wrenches['reliable'].msgs) > 0) == (reliability == 'reliable')
+
+
 def test_waits_for_late_road_then_replaces_it(make_node, ros_executor, road):
     helper = make_node('test_helper')
     wrenches = Recorder(helper, WrenchStamped, 'contact/front/wrench')

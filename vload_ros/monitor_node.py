@@ -22,7 +22,10 @@ MONITOR_SPECS = (
     ParamSpec('period', 1.0, 'statistics window and print period', 's', (0.1, 3600.0),
               read_only=True),
 )
-LOAD_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+#: Best effort: it matches a vehicle_node of either ``qos_reliability`` (a reliable reader would
+#: not match a best-effort writer), and spares a reliable writer its acknowledgements. A lost
+#: sample only thins a window's statistics (the ``samples`` column shows it).
+LOAD_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT)
 WRENCH_TYPE = 'geometry_msgs/msg/WrenchStamped'
 
 

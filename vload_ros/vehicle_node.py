@@ -152,7 +152,12 @@ class VehicleNode(Node):
         if not sim_time and values['cpu_dma_latency'] >= 0:
             self._pm_qos = hold_cpu_dma_latency(values['cpu_dma_latency'], self.get_logger())
 
-        load_qos = QoSProfile(depth=values['qos_depth'], reliability=ReliabilityPolicy.RELIABLE,
+        # Reliable by default: load histories feed FE codes, a lost sample is a hole in them.
+        reliability = (ReliabilityPolicy.BEST_EFFORT if values['qos_reliability'] == 'best_effort'
+                       else ReliabilityPolicy.RELIABLE)
+        load_qos = QoSProfile(depth=values['qos_depth'], reliability=reliability,
+                              history=HistoryPolicy.KEEP_LAST)
+        body_qos = QoSProfile(depth=BODY_QOS.depth, reliability=reliability,
                               history=HistoryPolicy.KEEP_LAST)
         self._msgs = VehicleMessages(self.model, values['road_frame'], values['base_frame'],
                                      self.track_y)
@@ -171,11 +176,11 @@ class VehicleNode(Node):
                 publish_bytes(publisher(WrenchStamped, f'contact/{w}/wrench', load_qos)),
                 publish_bytes(publisher(PointStamped, f'contact/{w}/point', load_qos))]
         self._publish_bodies = [
-            publish_bytes(publisher(JointState, 'body/joint_states', BODY_QOS)),
-            publish_bytes(publisher(AccelStamped, 'body/accel', BODY_QOS)),
-            publish_bytes(publisher(Odometry, 'odom', BODY_QOS))]
+            publish_bytes(publisher(JointState, 'body/joint_states', body_qos)),
+            publish_bytes(publisher(AccelStamped, 'body/accel', body_qos)),
+            publish_bytes(publisher(Odometry, 'odom', body_qos))]
         self._publish_footprint = publish_bytes(
-            publisher(PointCloud2, 'contact/footprint', BODY_QOS))
+            publisher(PointCloud2, 'contact/footprint', body_qos))
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', BODY_QOS)
         self._publish_diag = publish_bytes(self._diag_pub)
         self._diag_name = f'{self.get_fully_qualified_name()}: vehicle'

@@ -55,8 +55,14 @@ NODE_SPECS = (
               "x' = 0) or quasi_static (x = K^-1 K_y y, x' = K^-1 K_y y' of the road under the "
               "tyres: the tyre forces start at their static shares, no start-up transient); a "
               "change applies at the next (re)start", '', choices=INITIAL_STATES),
-    ParamSpec('qos_depth', 1000, 'history depth of the reliable load topics', '-', (1, 100000),
+    ParamSpec('qos_depth', 1000, 'history depth of the load topics', '-', (1, 100000),
               read_only=True),
+    ParamSpec('qos_reliability', 'reliable', 'reliability of the load and body topics '
+              '(contact/*, body/*, odom): reliable (every sample delivered; matches every '
+              'subscriber) or best_effort (about half the cost of a publish to a matched reader; '
+              'only best-effort subscribers match, a default (reliable) one receives nothing, '
+              'and samples may be lost)', '', read_only=True,
+              choices=('reliable', 'best_effort')),
     ParamSpec('road_frame', 'road', 'frame of the road (contact wrenches, points, odom)', '',
               read_only=True),
     ParamSpec('base_frame', 'base_link', 'body frame at the centre of gravity', '',

@@ -247,11 +247,50 @@ def test_assembler_newest_road_wins_and_old_history_is_ignored():
         assert asm.add_cloud(m) is None
     road = asm.add_cloud(new_chunks[-1])
     np.testing.assert_array_equal(road.z, z)
-    # Anything of an older or equal stamp is ignored afterwards.
+    # The old history seen before it was dropped: its info arriving late completes nothing, and
+    # the road in use re-sent changes nothing.
     assert asm.add_info(old_info) is None
-    assert asm.add_cloud(old_chunks[0]) is None
     assert asm.add_cloud(new_chunks[0]) is None
+    assert asm.add_info(new_info) is None
     assert asm.latest is road
+
+
+def test_assembler_follows_a_publisher_whose_clock_went_back():
+    # A simulation restarted with roughness_node: its next road has a smaller stamp than the road
+    # in use (a road stamped in the future by mistake is the same case). It still replaces it.
+    _, z_late, late_chunks, late_info = _road_msgs(5_000, seed=1)
+    _, z_restart, restart_chunks, restart_info = _road_msgs(100, n=1200, seed=2)
+    asm = conv.RoadAssembler()
+    for m in late_chunks:
+        asm.add_cloud(m)
+    assert asm.add_info(late_info).stamp_ns == 5_000
+    for m in restart_chunks:
+        assert asm.add_cloud(m) is None
+    road = asm.add_info(restart_info)
+    assert road is not None and road.stamp_ns == 100 and asm.latest is road
+    np.testing.assert_array_equal(road.z, z_restart)
+    # The older-stamped road of before, re-sent whole, is again the road completed last.
+    for m in late_chunks:
+        asm.add_cloud(m)
+    again = asm.add_info(late_info)
+    assert again is not None and again.stamp_ns == 5_000
+    np.testing.assert_array_equal(again.z, z_late)
+
+
+def test_assembler_gives_up_the_roads_seen_before_a_completed_one():
+    _, _, lost_chunks, lost_info = _road_msgs(900, seed=3)      # announced, one chunk never comes
+    _, _, chunks, info = _road_msgs(50, seed=4)                 # smaller stamp, seen later
+    asm = conv.RoadAssembler()
+    assert asm.add_info(lost_info) is None
+    for m in lost_chunks[:-1]:
+        assert asm.add_cloud(m) is None
+    for m in chunks:
+        asm.add_cloud(m)
+    assert asm.add_info(info).stamp_ns == 50
+    given_up = asm.pop_abandoned()
+    assert len(given_up) == 1 and 'given up incomplete (2 of 3 chunk(s) came)' in given_up[0]
+    # Its last chunk arriving now starts it afresh (pending, without its info): nothing completes.
+    assert asm.add_cloud(lost_chunks[-1]) is None and asm.latest.stamp_ns == 50
 
 
 def test_assembler_rejects_inconsistent_roads():

@@ -5,9 +5,9 @@ A vehicle drives road A in lockstep with /clock.  Then ``road/profile`` (PointCl
 stamp: wrong, missing or overlapping fields, wrong datatypes, NaN/inf, unsorted or duplicate
 chainage, empty, one point, absurd elevations, non-uniform spacing, a width claiming 1e9 points
 over a short buffer, a genuinely large message (1 M points, 24 MB) with one bad point, info
-inconsistent with its chunks (counts, frame, extent), chunks that overlap, a missing chunk, a
-stale stamp.  After each: exactly one warning with the reason on /rosout (none for the missing
-chunk and the stale stamp, which are not errors yet), the node keeps publishing, and at the end
+inconsistent with its chunks (counts, frame, extent), chunks that overlap, a missing chunk.  After
+each: exactly one warning with the reason on /rosout (none for the missing chunk, which is not an
+error yet), the node keeps publishing, and at the end
 every load it published equals what the core's Stepper computes on road A alone: the hostile
 messages changed nothing.  ``rejected_road_messages`` in /diagnostics counts them.  Finally a
 valid road sent in reverse chunk order replaces road A (the assembler is not stuck).
@@ -210,14 +210,13 @@ def hostile_cases():
     cases.append(('chunks overlap', [('cloud', a), ('cloud', overlapping),
                                      ('info', info(s, 2, a.width + overlapping.width, good[0],
                                                    good[140] + 149 * 0.5))], 'overlap'))
-    # Not errors (yet): a chunk that never comes, an old stamp.  Ignored without a warning.
+    # Not an error (yet): a chunk that never comes.  Ignored without a warning.  (An older stamp
+    # is no defect: a complete road of any stamp but the one in use replaces it, see
+    # test_conversions.)
     s = new_stamp()
     a, b, c = good_chunks(s, 3)
     cases.append(('a chunk is missing', [('info', info(s, 3, good.size, good[0], good[-1])),
                                          ('cloud', a), ('cloud', c)], None))
-    cases.append(('stale stamp (older than road A)',
-                  [('cloud', good_chunks(500)[0]), ('info', info(500, 1, good.size, good[0],
-                                                                 good[-1]))], None))
     return cases
 
 

@@ -176,6 +176,11 @@ def test_waits_for_late_road_then_replaces_it(make_node, ros_executor, road):
         return len(tail) == 3 and all(abs(m.wrench.force.z + static) < 0.05 * static for m in tail)
     # On a flat road the loads settle back towards the static share.
     assert spin_until(ros_executor, settled, timeout_s=15)
+    # Then the rough road again under an older stamp (its publisher's clock went back, e.g. a
+    # restarted simulation): still a new road, the loads move again.
+    source.publish(road, 1)
+    assert spin_until(ros_executor, lambda: abs(wrenches.msgs[-1].wrench.force.z + static)
+                      > 0.1 * static, timeout_s=10)
 
 
 def test_parameters_valid_change_applied_invalid_rejected(make_node, ros_executor, road):

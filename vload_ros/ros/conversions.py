@@ -8,7 +8,7 @@ Road profile wire format (topic ``road/profile``, ``sensor_msgs/PointCloud2``)
 - rows sorted by strictly increasing x;
 - a road with more points than ``max_points_per_msg`` goes as consecutive chunks (each a valid
   cloud on its own, together covering the road in x order) that share ONE ``header.stamp``; a
-  newer stamp means a new road.  ``header.frame_id`` is the road frame, nothing else.
+  new stamp means a new road (publishers make them increase; subscribers do not rely on it).  ``header.frame_id`` is the road frame, nothing else.
 
 How a subscriber knows a road is complete: a companion ``diagnostic_msgs/DiagnosticStatus`` on
 ``road/info`` (same QoS: reliable, transient_local) is published after the chunks of each road,
@@ -16,7 +16,7 @@ with key/values ``stamp`` (``sec.nanosec`` of the chunks' header.stamp), ``frame
 (count), ``points`` (total), ``x_first``/``x_last`` (m), plus descriptive keys (type, rms, IRI)
 and a one-line ``message``.  Chunk order is recovered from x, so neither delivery order nor the
 arrival order of info and chunks matters.  :class:`RoadAssembler` implements this: feed it both
-topics, it returns the road once all chunks of the newest announced stamp are in.  This keeps the
+topics, it returns each road once all chunks of its announced stamp are in.  This keeps the
 cloud a plain XYZ cloud (no extra per-point field, no metadata in frame_id or row_step) that any
 PointCloud2 tool can show.
 
@@ -31,6 +31,7 @@ forward lifts the front for NEGATIVE angles, so ROS pitch = -theta (:func:`ros_p
 from __future__ import annotations
 
 import collections
+import itertools
 import math
 from dataclasses import dataclass, field
 from typing import Mapping, Optional, Sequence
@@ -354,11 +355,15 @@ class RoadAssembler:
     """Collect ``road/profile`` chunks and ``road/info`` into complete roads.
 
     ``add_cloud(msg)`` and ``add_info(msg)`` return the :class:`AssembledRoad` when that message
-    completes the newest road, else None; malformed messages raise ValueError (log and ignore;
-    the assembler stays usable, a corrected resend of the same stamp still completes).  Data of
-    a stamp older than or equal to the last completed road is ignored, and at most
-    ``max_pending`` incomplete stamps are kept (oldest dropped), so a late joiner that gets old
-    history first still ends with the newest road.
+    completes a road, else None; malformed messages raise ValueError (log and ignore; the
+    assembler stays usable, a corrected resend of the same stamp still completes).  The road
+    completed last is the road in use (``latest``): data with its stamp is ignored (a re-sent
+    road), and a road of any other stamp, older or newer, replaces it once complete.  Stamps only
+    group chunks; their order does not matter, so a publisher whose clock went back (a simulation
+    restarted with it, a road stamped in the future by mistake) is still followed.  With one
+    publisher, roads complete in publication order (each topic keeps it), so a late joiner that
+    gets old history first still ends with the newest road.  At most ``max_pending`` incomplete
+    roads are kept (the one seen first is dropped first).
 
     A road announced by its info whose chunks never all come raises nothing when its messages
     arrive: it is given up later, when a newer road completes or too many are pending, and
@@ -376,6 +381,10 @@ class RoadAssembler:
         self.latest: Optional[AssembledRoad] = None
         self._chunks = {}  # stamp_ns -> {x_first: (frame_id, arrays)}
         self._infos = {}  # stamp_ns -> RoadInfo
+        # stamp_ns -> arrival rank of its first message: "older" means "seen earlier" here, since
+        # stamps need not increase (a restarted simulation clock).
+        self._seen = {}
+        self._arrivals = itertools.count()
         self._abandoned = []  # reasons incomplete roads were given up, until pop_abandoned()
         # Stamps of roads already reported (a bad chunk, an inconsistent road): not reported a
         # second time when what is left of them is given up incomplete.
@@ -387,7 +396,15 @@ class RoadAssembler:
         return out
 
     def _stale(self, key: int) -> bool:
-        return self.latest is not None and key <= self.latest.stamp_ns
+        # Only the road in use: its chunks or info again (a re-sent road) change nothing.
+        return self.latest is not None and key == self.latest.stamp_ns
+
+    def _arrived(self, key: int) -> None:
+        if key not in self._seen:
+            self._seen[key] = next(self._arrivals)
+
+    def _pending_by_arrival(self) -> list:
+        return sorted(set(self._chunks) | set(self._infos), key=self._seen.__getitem__)
 
     def _fail(self, key: int) -> None:
         self._drop(key)
@@ -404,12 +421,14 @@ class RoadAssembler:
         except ValueError:
             self._fail(key)
             raise
+        self._arrived(key)
         pending = sum(a['x'].size for parts in self._chunks.values() for _, a in parts.values())
         if pending + arrays['x'].size > self.max_pending_points:
-            # Make room by dropping older incomplete roads; refuse the chunk if that is not
-            # enough (its own road is already too big).
-            for k in sorted(set(self._chunks) | set(self._infos)):
-                if k >= key or pending + arrays['x'].size <= self.max_pending_points:
+            # Make room by dropping incomplete roads seen earlier; refuse the chunk if that is
+            # not enough (its own road is already too big).
+            for k in self._pending_by_arrival():
+                if (self._seen[k] >= self._seen[key]
+                        or pending + arrays['x'].size <= self.max_pending_points):
                     break
                 pending -= sum(a['x'].size for _, a in self._chunks.get(k, {}).values())
                 self._drop(k, 'too many points of incomplete roads')
@@ -427,6 +446,7 @@ class RoadAssembler:
         key = info.stamp_ns
         if self._stale(key):
             return None
+        self._arrived(key)
         self._infos[key] = info
         return self._complete(key)
 
@@ -441,6 +461,7 @@ class RoadAssembler:
                 f'({len(self._chunks.get(key, {}))} of {info.chunks} chunk(s) came): {why}')
         self._chunks.pop(key, None)
         self._infos.pop(key, None)
+        self._seen.pop(key, None)
 
     def _complete(self, key: int) -> Optional[AssembledRoad]:
         info = self._infos.get(key)
@@ -478,12 +499,13 @@ class RoadAssembler:
                              y=np.concatenate([a['y'] for _, a in ordered]),
                              z=np.concatenate([a['z'] for _, a in ordered]))
         self.latest = road
-        for k in [k for k in set(self._chunks) | set(self._infos) if k <= key]:
-            self._drop(k, None if k == key else 'a newer road is complete')
+        rank = self._seen[key]
+        for k in [k for k in self._pending_by_arrival() if self._seen[k] <= rank]:
+            self._drop(k, None if k == key else 'a road seen after it is complete')
         return road
 
     def _prune(self) -> None:
-        keys = sorted(set(self._chunks) | set(self._infos))
+        keys = self._pending_by_arrival()
         for k in keys[:max(0, len(keys) - self.max_pending)]:
             self._drop(k, f'more than {self.max_pending} incomplete roads')
 

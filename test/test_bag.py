@@ -105,3 +105,33 @@ def test_export_csv_failing_mid_write_leaves_no_file(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []                     # neither loads.csv nor its .part
     rows[3 * MS]['F_front'] = 1.0
     assert bag_module.export_csv('unused', out) == 5 and load_columns(out)['F_front'].size == 5
+
+
+@pytest.mark.parametrize('reliability', ['reliable', 'best_effort'])
+def test_recording_qos_follows_the_vehicle_node(make_node, ros_executor, tmp_path, reliability):
+    from vload_ros.ros.bag import recording_qos
+
+    helper = make_node('record_helper')
+    vehicle = make_node(VehicleNode, parameter_overrides=[
+        Parameter('model', value='qcm'), Parameter('use_sim_time', value=True),
+        Parameter('qos_reliability', value=reliability)])
+    topic = vehicle.resolve_topic_name('contact/wheel/wrench')
+    assert spin_until(ros_executor, lambda: helper.get_publishers_info_by_topic(topic), 10.0)
+    qos = recording_qos(helper, topic)
+    assert qos.reliability == (ReliabilityPolicy.BEST_EFFORT if reliability == 'best_effort'
+                               else ReliabilityPolicy.RELIABLE)
+    assert qos.depth == 1000
+    # A recorder with it gets the node's samples (a reliable one would match no best-effort
+    # writer): drive two clock steps and read the bag back.
+    recorder = BagRecorder(helper, tmp_path / 'bag', {topic: WrenchStamped}, {topic: qos})
+    clock = helper.create_publisher(Clock, '/clock', 10)
+    RoadSource(helper).publish(iso8608('C', length=200.0, dx=0.05, seed=1), 1)
+    t = [10 ** 9]
+
+    def two_steps():
+        t[0] += MS
+        clock.publish(Clock(clock=Time(sec=t[0] // 10 ** 9, nanosec=t[0] % 10 ** 9)))
+        return recorder.counts[topic] >= 2
+    assert spin_until(ros_executor, two_steps, 10.0)
+    recorder.close()
+    assert read_contact_loads(tmp_path / 'bag')[0] == ['wheel']

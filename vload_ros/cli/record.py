@@ -5,7 +5,8 @@ Usage::
     vload-record BAG_DIR [--namespace /car] [--storage sqlite3|mcap] [--wait S]
 
 Waits up to ``--wait`` seconds for ``<namespace>/contact/<wheel>/wrench`` topics, then records
-every ``contact/<wheel>/wrench`` and ``contact/<wheel>/point`` (reliable, depth 1000) until Ctrl-C.
+every ``contact/<wheel>/wrench`` and ``contact/<wheel>/point`` (depth 1000; reliable, or best
+effort where the node offers only that: ``qos_reliability:=best_effort``) until Ctrl-C.
 With a sourced ROS 2, ``ros2 bag record`` does the same (see the README).
 """
 from __future__ import annotations
@@ -37,9 +38,8 @@ def main(argv: list[str] | None = None) -> int:
     import rclpy
     from geometry_msgs.msg import PointStamped, WrenchStamped
     from rclpy.executors import ExternalShutdownException
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-    from ..ros.bag import BagRecorder
+    from ..ros.bag import BagRecorder, recording_qos
 
     rclpy.init(args=[])
     node = rclpy.create_node('vload_record')
@@ -60,7 +60,11 @@ def main(argv: list[str] | None = None) -> int:
         for t in topics:
             wanted[t] = WrenchStamped
             wanted[t[:-len('wrench')] + 'point'] = PointStamped
-        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        # Their publishers' QoS decides ours: wait (within --wait) until each topic has one.
+        while (time.monotonic() < deadline
+               and not all(node.get_publishers_info_by_topic(t) for t in wanted)):
+            rclpy.spin_once(node, timeout_sec=0.1)
+        qos = {t: recording_qos(node, t) for t in wanted}
         recorder = BagRecorder(node, args.bag, wanted, qos, storage=args.storage)
         node.get_logger().info(f'recording {", ".join(wanted)} to {args.bag}; Ctrl-C stops')
         rclpy.spin(node)

@@ -24,11 +24,27 @@ def _typestore():
     return get_typestore(Stores.ROS2_JAZZY)
 
 
+def recording_qos(node, topic: str, depth: int = 1000):
+    """The QoS to record ``topic`` with: what its publishers offer, as ``ros2 bag record`` does.
+
+    Best effort if every publisher of ``topic`` seen by ``node`` offers best effort (a reliable
+    reader would match none of them, e.g. a vehicle_node with ``qos_reliability:=best_effort``),
+    else reliable; keep last ``depth``.
+    """
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    offered = [i.qos_profile.reliability for i in node.get_publishers_info_by_topic(topic)]
+    best_effort = bool(offered) and all(r == ReliabilityPolicy.BEST_EFFORT for r in offered)
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.BEST_EFFORT if best_effort
+                      else ReliabilityPolicy.RELIABLE)
+
+
 class BagRecorder:
     """Record topics of ``node`` into a new rosbag2 at ``path`` (must not exist).
 
-    ``topics`` maps topic names to message classes (e.g. ``WrenchStamped``). Call ``close()``
-    to finish the bag (also on failure: the bag then holds what was received).
+    ``topics`` maps topic names to message classes (e.g. ``WrenchStamped``); ``qos`` is one
+    QoSProfile for all, or a mapping topic -> QoSProfile (see :func:`recording_qos`). Call
+    ``close()`` to finish the bag (also on failure: the bag then holds what was received).
     """
 
     def __init__(self, node, path: str | os.PathLike, topics: dict, qos,
@@ -47,7 +63,7 @@ class BagRecorder:
             name = f'{msg_class.__module__.split(".")[0]}/msg/{msg_class.__name__}'
             holder = {}
             sub = node.create_subscription(msg_class, topic, self._callback(holder, topic, node),
-                                           qos, raw=True)
+                                           qos[topic] if isinstance(qos, dict) else qos, raw=True)
             # The bag stores the fully resolved name (namespace and remapping applied).
             holder['conn'] = self._writer.add_connection(sub.topic_name, name, typestore=store)
             self.counts[topic] = 0

@@ -8,7 +8,8 @@ Road profile wire format (topic ``road/profile``, ``sensor_msgs/PointCloud2``)
 - rows sorted by strictly increasing x;
 - a road with more points than ``max_points_per_msg`` goes as consecutive chunks (each a valid
   cloud on its own, together covering the road in x order) that share ONE ``header.stamp``; a
-  new stamp means a new road (publishers make them increase; subscribers do not rely on it).  ``header.frame_id`` is the road frame, nothing else.
+  new stamp means a new road (publishers make them increase; subscribers do not rely on it).
+  ``header.frame_id`` is the road frame, nothing else.
 
 How a subscriber knows a road is complete: a companion ``diagnostic_msgs/DiagnosticStatus`` on
 ``road/info`` (same QoS: reliable, transient_local) is published after the chunks of each road,
@@ -366,7 +367,7 @@ class RoadAssembler:
     roads are kept (the one seen first is dropped first).
 
     A road announced by its info whose chunks never all come raises nothing when its messages
-    arrive: it is given up later, when a newer road completes or too many are pending, and
+    arrive: it is given up later, when a road seen after it completes or too many are pending, and
     :meth:`pop_abandoned` returns why, for the caller to log.
 
     :param max_pending: incomplete roads kept at once

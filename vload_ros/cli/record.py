@@ -6,7 +6,7 @@ Usage::
 
 Waits up to ``--wait`` seconds for ``<namespace>/contact/<wheel>/wrench`` topics, then records
 every ``contact/<wheel>/wrench`` and ``contact/<wheel>/point`` (depth 1000; reliable, or best
-effort where the node offers only that: ``qos_reliability:=best_effort``) until Ctrl-C.
+effort where a publisher offers only that: ``qos_reliability:=best_effort``) until Ctrl-C.
 With a sourced ROS 2, ``ros2 bag record`` does the same (see the README).
 """
 from __future__ import annotations

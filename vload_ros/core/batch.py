@@ -662,8 +662,6 @@ def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan, uni
     algebraic = np.vstack([outmap.accel, outmap.force])
     offsets = [float(a) for a in model.wheel_offsets]
     static = np.asarray(model.static_loads, dtype=float)[:, None]
-    state = np.zeros(ns)
-    started = False
     total = n_steps + 1
     gemm_blocks = max(1, _GEMM_STEPS // L)
     recycler = _Recycler()
@@ -689,11 +687,11 @@ def _chunks_fast(model, road, speed, d, start_x, n_steps, chunk_steps, plan, uni
         x = xbuf[:nb]
         _chunk_inputs(evaluate, speed, d.dt, start_x, offsets, plan, first, t, wx, su, x,
                       front_buf[:rows], given)
-        if not started:
+        if first == 0:
             # The start state from the road input at t = 0 as this chunk evaluated it (the
-            # numbers the Stepper's reset evaluates there, so both paths start identically).
+            # numbers the Stepper's reset evaluates there, so both paths start identically);
+            # later chunks carry the state on (a Stepper hand-over resumes at a step >= 1).
             state = start_state(model, initial_state, su[ns:, 0])
-            started = True
         if ns:
             _block_states(plan, x, state)
             states = su[:ns].reshape(ns, nb, L)

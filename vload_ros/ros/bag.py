@@ -27,16 +27,17 @@ def _typestore():
 def recording_qos(node, topic: str, depth: int = 1000):
     """The QoS to record ``topic`` with: what its publishers offer, as ``ros2 bag record`` does.
 
-    Best effort if every publisher of ``topic`` seen by ``node`` offers best effort (a reliable
-    reader would match none of them, e.g. a vehicle_node with ``qos_reliability:=best_effort``),
-    else reliable; keep last ``depth``.
+    Reliable if every publisher of ``topic`` seen by ``node`` offers reliable (or none is seen
+    yet), else best effort: a reliable reader would not match a best-effort publisher (e.g. a
+    vehicle_node with ``qos_reliability:=best_effort``), a best-effort reader matches both.
+    Keep last ``depth``.
     """
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     offered = [i.qos_profile.reliability for i in node.get_publishers_info_by_topic(topic)]
-    best_effort = bool(offered) and all(r == ReliabilityPolicy.BEST_EFFORT for r in offered)
-    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.BEST_EFFORT if best_effort
-                      else ReliabilityPolicy.RELIABLE)
+    reliable = all(r == ReliabilityPolicy.RELIABLE for r in offered)
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE if reliable
+                      else ReliabilityPolicy.BEST_EFFORT)
 
 
 class BagRecorder:

@@ -184,8 +184,8 @@ def main():
     ap.add_argument('--record-cmd', default=None)
     ap.add_argument('--record-pythonpath', default=None)
     args = ap.parse_args()
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')   # env.sh sets it
-    os.environ.pop('ROS_STATIC_PEERS', None)
+    from ros_helpers import confine_dds
+    confine_dds()                            # loopback only, as env.sh sets it
     domain = lock_domain(1 + os.getpid() % 101, skip={1 + os.getuid() % 100})
     if domain is None:
         sys.exit('no free ROS_DOMAIN_ID in 1..101')

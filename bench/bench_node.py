@@ -172,8 +172,8 @@ def main():
     configs = [(label, dict(settings, **qos_settings)) for label, settings in configs]
     # Our own DDS graph: loopback only, and a domain id no other run on this machine uses now
     # (env.sh's per-user default would be shared with the user's other shells).
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    os.environ.pop('ROS_STATIC_PEERS', None)
+    from ros_helpers import confine_dds
+    confine_dds()
     os.environ['ROS_DOMAIN_ID'] = str(lock_free_domain())
 
     import rclpy

@@ -11,6 +11,8 @@ that a change in the machine's load hits both alike):
 - roughness_node: process start to its first ``road/profile`` received here;
 - vehicle_node: process start to its first ``contact/front/wrench`` received here, with a
   roughness_node already running (target of issue 13: within 2 s);
+- traffic_node (its default traffic): process start to its first ``contact/loads`` received
+  here, with a roughness_node already running (target: within 2 s);
 - vehicle_node alone: process start to its "waiting for road/profile" line (imports and node
   construction, no DDS discovery in it).
 
@@ -104,33 +106,40 @@ def node_times(args, env, exe):
     node = rclpy.create_node('bench_startup')
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    road_t, vehicle_t = [], []
+    times = {'road': [], 'vehicle': [], 'traffic': []}
+    followers = (('vehicle', WrenchStamped, '/contact/front/wrench', 'vehicle_node'),
+                 ('traffic', PointCloud2, '/contact/loads', 'traffic_node'))
     try:
         for _ in range(args.node_repeat):
             t, road = first_message(node, executor, PointCloud2, '/road/profile', latched,
                                     [os.path.join(exe, 'roughness_node')], env)
-            road_t.append(t)
+            times['road'].append(t)
             try:
-                t, vehicle = first_message(node, executor, WrenchStamped,
-                                           '/contact/front/wrench', reliable,
-                                           [os.path.join(exe, 'vehicle_node')], env)
-                vehicle_t.append(t)
-                stop(vehicle)
+                for key, msg_type, topic, name in followers:
+                    t, proc = first_message(node, executor, msg_type, topic, reliable,
+                                            [os.path.join(exe, name)], env)
+                    times[key].append(t)
+                    stop(proc)
             finally:
                 stop(road)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-    return statistics.median(road_t), statistics.median(vehicle_t)
+    return {key: (statistics.median(v), max(v)) for key, v in times.items()}
 
 
 def main():
-    from ros_helpers import lock_domain, ros_child_env
+    from ros_helpers import confine_dds, lock_domain, ros_child_env
     ap = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     ap.add_argument('--repeat', type=int, default=5, help='runs of each CLI case')
     ap.add_argument('--node-repeat', type=int, default=3, help='starts of each node')
+    ap.add_argument('--dds-profile', default=None,
+                    help='another Fast DDS profile for this run (default: config/'
+                         'fastdds_localhost.xml, as env.sh sets it)')
     args = ap.parse_args()
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    confine_dds()                            # loopback only, as env.sh sets it
+    if args.dds_profile:
+        os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = os.path.abspath(args.dds_profile)
     domain = lock_domain(1 + os.getpid() % 101, skip={1 + os.getuid() % 100})
     if domain is None:
         sys.exit('no free ROS_DOMAIN_ID in 1..101')
@@ -141,22 +150,25 @@ def main():
     total, usable = core_counts()
     print(f'machine: {cpu_model()}, {total} cores ({usable} usable), load average '
           f'{os.getloadavg()[0]:.1f} at the start; medians of {args.repeat} (CLIs) and '
-          f'{args.node_repeat} (nodes) runs')
+          f'{args.node_repeat} (nodes) runs; DDS profile '
+          f'{os.path.basename(os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"])}')
     with tempfile.TemporaryDirectory() as tmp:
         cli = cli_times(args, env, exe, tmp)
     base = cli['baseline: python3 -c "import numpy"']
     for name, t in cli.items():
-        print(f'  {name:42} {t:6.2f} s  {t / base:5.1f} x baseline')
+        print(f'  {name:48} {t:6.2f} s  {t / base:5.1f} x baseline')
     alone = statistics.median(first_line([os.path.join(exe, 'vehicle_node')], env,
                                          'waiting for road/profile')
                               for _ in range(args.node_repeat))
-    print(f'  {"vehicle_node: constructed (no road)":42} {alone:6.2f} s  {alone / base:5.1f} x '
+    print(f'  {"vehicle_node: constructed (no road)":48} {alone:6.2f} s  {alone / base:5.1f} x '
           'baseline')
-    road, vehicle = node_times(args, env, exe)
-    print(f'  {"roughness_node: first road/profile":42} {road:6.2f} s  {road / base:5.1f} x '
-          'baseline')
-    print(f'  {"vehicle_node: first wrench (road running)":42} {vehicle:6.2f} s  '
-          f'{vehicle / base:5.1f} x baseline')
+    nodes = node_times(args, env, exe)
+    for key, label in (('road', 'roughness_node: first road/profile'),
+                       ('vehicle', 'vehicle_node: first wrench (road running)'),
+                       ('traffic', 'traffic_node: first contact/loads (road running)')):
+        t, worst = nodes[key]
+        print(f'  {label:48} {t:6.2f} s  {t / base:5.1f} x baseline   max {worst:.2f} s, '
+              f'goal 2 s: {"yes" if t <= 2.0 else "NO"}')
     print(f'load average {os.getloadavg()[0]:.1f} at the end')
     return 0
 

@@ -334,8 +334,8 @@ def parse_args():
 
 def main():
     args = parse_args()
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    os.environ.pop('ROS_STATIC_PEERS', None)
+    from ros_helpers import confine_dds
+    confine_dds()                            # loopback only, as env.sh sets it
     os.environ['ROS_DOMAIN_ID'] = str(lock_free_domain())
 
     import rclpy

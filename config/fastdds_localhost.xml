@@ -8,6 +8,9 @@
 
   - Transports: shared memory and UDPv4 on 127.0.0.1 only; the builtin ones are replaced.
   - Discovery: unicast to 127.0.0.1, participant ports 0..31 of the domain; no multicast.
+    Every participant announces itself every 0.25 s (Fast DDS default: 3 s). A new node learns
+    of a running one only from that one's next announcement: with 3 s, its first message came
+    up to 3 s late (BENCHMARKS.md, start-up).
   - User data: unicast locators on 127.0.0.1.
   Not confined: the shared-memory segments in /dev/shm, readable by this machine's users.
 -->
@@ -38,6 +41,9 @@
           <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
         </defaultUnicastLocatorList>
         <builtin>
+          <discovery_config>
+            <leaseAnnouncement><sec>0</sec><nanosec>250000000</nanosec></leaseAnnouncement>
+          </discovery_config>
           <!-- A unicast list and no multicast list: Fast DDS adds no multicast locator. -->
           <metatrafficUnicastLocatorList>
             <locator><udpv4><address>127.0.0.1</address></udpv4></locator>

@@ -13,16 +13,14 @@ import subprocess
 import time
 
 import pytest
-from ros_helpers import ros_unavailable
+from ros_helpers import DDS_PROFILE, ros_unavailable  # noqa: F401 (tests import it from here)
 
-#: A node's first message takes ~8 s on a quiet machine and over 40 s at load 10.
+#: A node's first message takes about 1 s on a quiet machine and far longer at load 10.
 START_TIMEOUT_S = 180.0
 #: A node stops within ~1 s on a quiet machine; more at load 10.
 STOP_TIMEOUT_S = 60.0
 PACKAGE = 'vload_ros'
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-#: The loopback-only Fast DDS profile of the source tree (the one env.sh selects).
-DDS_PROFILE = os.path.join(REPO_ROOT, 'config', 'fastdds_localhost.xml')
 #: Wheels of the real Jazzy ros2cli/launch/launch_ros; `make test` installs them into the venv.
 SHARED_CLI = os.path.normpath(os.path.join(REPO_ROOT, '..', 'shared', 'ros2-jazzy-cli'))
 #: Discovery time (s) the ros2 CLI waits for without a daemon; it is retried if too short.

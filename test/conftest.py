@@ -28,17 +28,11 @@ if TEST_DIR not in sys.path:
     sys.path.insert(1, TEST_DIR)
 
 from _procs import DDS_PROFILE  # noqa: E402
-from ros_helpers import DOMAIN_MAX, DOMAIN_MIN, lock_domain  # noqa: E402
+from ros_helpers import confine_dds, DOMAIN_MAX, DOMAIN_MIN, lock_domain  # noqa: E402
 
 
 def _confine_dds():
-    assert os.path.isfile(DDS_PROFILE), DDS_PROFILE
-    os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = DDS_PROFILE
-    os.environ['SKIP_DEFAULT_XML_FILE'] = '1'
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SYSTEM_DEFAULT'
-    os.environ.pop('VLOAD_DDS_NETWORK', None)
-    os.environ.pop('ROS_STATIC_PEERS', None)
-    os.environ.pop('ROS_DISCOVERY_SERVER', None)
+    confine_dds()
     try:
         wanted = int(os.environ.get('ROS_DOMAIN_ID', ''))
     except ValueError:

@@ -27,9 +27,28 @@ REQUIRE_ROS = os.environ.get('VLOAD_REQUIRE_ROS') == '1'
 #: generous enough for a machine at load 10 on two cores.
 LOADED_S = 60.0
 
+#: The loopback-only Fast DDS profile of the source tree (the one env.sh selects).
+DDS_PROFILE = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                           'config', 'fastdds_localhost.xml')
+
 #: DDS domain ids whose RTPS ports never collide with the ephemeral port range.
 DOMAIN_MIN, DOMAIN_MAX = 1, 101
 _domain_locks = []  # open files holding the flocks for the life of this process
+
+
+def confine_dds(environ=os.environ):
+    """
+    Keep DDS on this machine as env.sh does: the loopback profile, range SYSTEM_DEFAULT.
+
+    A wider range, ``VLOAD_DDS_NETWORK``, static peers and a discovery server are removed. The
+    LOCALHOST range is not used: with it, rmw_fastrtps adds a UDP transport on every interface.
+    """
+    assert os.path.isfile(DDS_PROFILE), DDS_PROFILE
+    environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = DDS_PROFILE
+    environ['SKIP_DEFAULT_XML_FILE'] = '1'
+    environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SYSTEM_DEFAULT'
+    for name in ('VLOAD_DDS_NETWORK', 'ROS_STATIC_PEERS', 'ROS_DISCOVERY_SERVER'):
+        environ.pop(name, None)
 
 
 def lock_domain(preferred, skip=()):

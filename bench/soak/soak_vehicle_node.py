@@ -82,9 +82,8 @@ def main():
     n_steps = n_clock * step_ns // dt_ns
 
     # Our own DDS graph: loopback only, a domain id no test session or benchmark holds.
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    os.environ.pop('ROS_STATIC_PEERS', None)
-    os.environ.pop('ROS_DISCOVERY_SERVER', None)
+    from ros_helpers import confine_dds
+    confine_dds()
     os.environ['ROS_DOMAIN_ID'] = str(lock_free_domain())
 
     import rclpy

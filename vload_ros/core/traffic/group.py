@@ -2,24 +2,29 @@
 The group stepper: vehicles of any model structure advanced together, one step at a time.
 
 Every vehicle of the group sits in one stack of arrays, padded with zeros to the group's
-capacity (``n_dof`` DOFs, ``n_wheels`` tyres): states ``S`` (N, 2n), road inputs ``U`` (N, 2w)
-= [y, y'] per tyre, each vehicle's own step matrix ``P_i = [Phi_i, Gamma_i]``
-(``DiscreteModel.step_matrix``: parameter scatter makes them differ) and its tyre force map
-``F_i`` (``OutputMap.force``), embedded in the padded layout. A step is::
+capacity (``n_dof`` DOFs, ``n_wheels`` tyres): the step inputs ``Z`` (N, 2n + 4w + 1) =
+[S, U, U', 1] (state, road input [y, y'] per tyre now and at the next step, the constant 1),
+each vehicle's step matrix ``P_i = [Phi_m, Gamma_m, gamma_f,m]`` of its current contact mode m
+(``ContactMode.step_matrix``: the linear model's ``DiscreteModel`` in mode 0; parameter scatter
+makes them differ) and its guard map ``G_i`` (``ContactModel.guard_map``: the tyre forces F_w
+and the spring compressions delta_w), embedded in the padded layout. A step is::
 
     U'  = road input at every tyre at the next step              (one road lookup, all tyres)
-    S'  = P @ [S, U, U']                                          (one batched product)
-    Fd' = F @ [S', U']                                            (one batched product)
+    S'  = P @ [S, U, U', 1]                                       (one batched product)
+    [F, delta] = G @ [S', U'] + [S_w, S_w / k_w]                  (one batched product)
 
 the numbers the single vehicle's Stepper computes, as stacks: the padded rows and columns are
 zero, so a vehicle's own entries are sums of its own products (their order of summation may
 differ from the Stepper's: agreement to rounding, ~1e-16 relative). Padded tyres (``real``
 False) stand at the front tyre's chainage, carry no force and are never in contact.
 
-Lift-off stays exact: a vehicle with a tyre in the air, or whose tyre force ``static + Fd'``
-would not be positive at the step's end, takes that step on its own Stepper
-(``Stepper.set_state`` then ``Stepper.step``: the exact event location of ``contact.py``), and
-the group takes its state and mode back.
+Lift-off stays exact. A vehicle in the air (mode m != 0) steps in the group with mode m's exact
+step as long as no tyre crosses its guard in the step; the guards are checked at the step's end
+as ``ContactModel.distances`` checks them (on the road: lift-off where F_w <= 0; in the air:
+landing where delta_w > 0 and F_w > 0). A vehicle whose guard is crossed takes that step on
+its own Stepper from the step's start (``Stepper.set_state`` then ``Stepper.step``: the exact
+event location of ``contact.py``), and the group takes its state and mode back (and the step
+matrix of its new mode).
 """
 from __future__ import annotations
 
@@ -27,12 +32,13 @@ import numpy as np
 
 from .fleet import tyre_y, VehicleInstance
 from .lanes import road_input, road_inputs
+from ..contact import contact_model
 from ..discretize import discretize
 from ..models import start_state, VehicleModel
-from ..stepper import OutputMap, Stepper
+from ..stepper import Stepper
 
-_PER_VEHICLE = ('_s', '_u', '_p', '_f', '_static', '_offsets', '_start', '_speed', '_sign',
-                '_j', '_last', 'ids', '_mode', 'real', 'force', 'x', 'y', 'contact')
+_PER_VEHICLE = ('_z', '_p', '_g', '_goff', '_offsets', '_start', '_speed', '_sign', '_j',
+                '_last', 'ids', '_mode', '_air', 'real', 'force', 'x', 'y', 'contact')
 
 
 def _tyre_columns(w: int, cap: int) -> np.ndarray:
@@ -40,24 +46,45 @@ def _tyre_columns(w: int, cap: int) -> np.ndarray:
     return np.concatenate([np.arange(w), cap + np.arange(w)])
 
 
-def padded_matrices(model: VehicleModel, dt: float, n_cap: int, w_cap: int):
+def padded_step(model: VehicleModel, dt: float, n_cap: int, w_cap: int,
+                mode: int = 0) -> np.ndarray:
     """
-    Return (P, F) of ``model`` embedded in a group of capacity ``n_cap`` DOFs, ``w_cap`` tyres.
+    Return the step matrix of ``model`` in contact ``mode`` in a group of ``n_cap``, ``w_cap``.
 
-    P (2 n_cap, 2 n_cap + 4 w_cap) acts on [S, U, U'], F (w_cap, 2 n_cap + 2 w_cap) on
-    [S', U']; the entries of padded states and tyres are 0.
+    P (2 n_cap, 2 n_cap + 4 w_cap + 1) acts on [S, U, U', 1]; mode 0 is the linear model's
+    ``DiscreteModel`` (no constant column), another mode its ``ContactMode.step_matrix``.
     """
     n2, w = 2 * model.n_dof, model.n_wheels
     c2, cw = 2 * n_cap, w_cap
     tyre = _tyre_columns(w, cw)
-    p_src = discretize(model, dt).step_matrix
-    p_cols = np.concatenate([np.arange(n2), c2 + tyre, c2 + 2 * cw + tyre])
-    p = np.zeros((c2, c2 + 4 * cw))
-    p[np.ix_(np.arange(n2), p_cols)] = p_src
-    f_src = OutputMap(model).force
-    f = np.zeros((cw, c2 + 2 * cw))
-    f[np.ix_(np.arange(w), np.concatenate([np.arange(n2), c2 + tyre]))] = f_src
-    return p, f
+    if mode:
+        p_src = contact_model(model).mode(mode).step_matrix(dt)
+        const = [c2 + 4 * cw]
+    else:
+        p_src, const = discretize(model, dt).step_matrix, []
+    p_cols = np.concatenate([np.arange(n2), c2 + tyre, c2 + 2 * cw + tyre, const])
+    p = np.zeros((c2, c2 + 4 * cw + 1))
+    p[np.ix_(np.arange(n2), p_cols.astype(np.int64))] = p_src
+    return p
+
+
+def padded_guards(model: VehicleModel, n_cap: int, w_cap: int) -> tuple:
+    """
+    Return (G, offset) of ``model``'s guards in a group of capacity ``n_cap``, ``w_cap``.
+
+    [F, delta] = G @ [S', U'] + offset: G (2 w_cap, 2 n_cap + 2 w_cap) is
+    ``ContactModel.guard_map`` embedded, offset (2 w_cap,) its ``guard_offset`` (the static
+    shares and deflections); padded entries are 0.
+    """
+    cm = contact_model(model)
+    n2, w = 2 * model.n_dof, model.n_wheels
+    c2, cw = 2 * n_cap, w_cap
+    rows = np.concatenate([np.arange(w), cw + np.arange(w)])
+    g = np.zeros((2 * cw, c2 + 2 * cw))
+    g[np.ix_(rows, np.concatenate([np.arange(n2), c2 + _tyre_columns(w, cw)]))] = cm.guard_map
+    offset = np.zeros(2 * cw)
+    offset[rows] = cm.guard_offset
+    return g, offset
 
 
 class GroupStepper:
@@ -71,8 +98,8 @@ class GroupStepper:
     ``contact``, ``x`` (road chainage, m), ``z`` (road elevation, m), ``y`` (lateral position,
     m); ``state`` (N, 2n, padded with 0) and ``local_step`` (N,). They are the group's own
     arrays: read them, do not modify them. ``lift_off_events`` counts the lift-offs of every
-    vehicle so far (also of those removed), as their Steppers locate them. Vehicles stay in the
-    order they were added.
+    vehicle so far (also of those removed), as their Steppers locate them; ``events`` the
+    vehicle steps taken on a Stepper. Vehicles stay in the order they were added.
     """
 
     def __init__(self, n_dof: int, n_wheels: int, road, dt: float,
@@ -80,26 +107,34 @@ class GroupStepper:
         self.n_dof, self.n_wheels, self.road = int(n_dof), int(n_wheels), road
         self.dt = float(dt)
         self.unilateral = bool(unilateral)
-        n2, w = 2 * self.n_dof, self.n_wheels
+        c2, w = 2 * self.n_dof, self.n_wheels
         self.vehicles: list[VehicleInstance] = []
-        self._s = np.zeros((0, n2))
-        self._u = np.zeros((0, 2 * w))
-        self._p = np.zeros((0, n2, n2 + 4 * w))
-        self._f = np.zeros((0, w, n2 + 2 * w))
-        for name, cols in (('_static', w), ('_offsets', w), ('force', w), ('x', w),
-                           ('y', w)):
-            setattr(self, name, np.zeros((0, cols)))
+        self._z = np.zeros((0, c2 + 4 * w + 1))
+        self._p = np.zeros((0, c2, c2 + 4 * w + 1))
+        self._g = np.zeros((0, 2 * w, c2 + 2 * w))
+        self._goff = np.zeros((0, 2 * w))
+        for name in ('_offsets', 'force', 'x', 'y'):
+            setattr(self, name, np.zeros((0, w)))
         for name in ('_start', '_speed', '_sign', '_j', '_last'):
             setattr(self, name, np.zeros((0, 1)))
         self.ids = np.zeros(0, dtype=np.int64)
         self._mode = np.zeros(0, dtype=np.int64)
-        self.contact = np.zeros((0, w), dtype=bool)
-        self.real = np.zeros((0, w), dtype=bool)
+        for name in ('_air', 'contact', 'real'):
+            setattr(self, name, np.zeros((0, w), dtype=bool))
         self._steppers: dict[int, Stepper] = {}
+        self._steps: dict[int, dict[int, np.ndarray]] = {}
         self.events = 0
         self.lift_off_events = 0
         #: Changes with every add and remove (consumers cache the tyre layout by it).
         self.version = 0
+        self._views()
+
+    def _views(self) -> None:
+        """Name the parts of ``_z``: state S, road input U now and U' at the next step."""
+        c2, w = 2 * self.n_dof, self.n_wheels
+        self._s = self._z[:, :c2]
+        self._u = self._z[:, c2:c2 + 2 * w]
+        self._u_next = self._z[:, c2 + 2 * w:c2 + 4 * w]
 
     # -- outputs -----------------------------------------------------------------------------
     @property
@@ -149,36 +184,40 @@ class GroupStepper:
         if not self.fits(m):
             raise ValueError(f'vehicle {vehicle.vid}: {m.n_dof} DOF / {m.n_wheels} tyres do not '
                              f'fit a group of {self.n_dof} / {self.n_wheels}')
-        w, cw, n2 = m.n_wheels, self.n_wheels, 2 * m.n_dof
-        p, f = padded_matrices(m, self.dt, self.n_dof, cw)
+        w, cw, n2, c2 = m.n_wheels, self.n_wheels, 2 * m.n_dof, 2 * self.n_dof
+        g, goff = padded_guards(m, self.n_dof, cw)
         row = {'_start': np.array([[vehicle.start]]), '_speed': np.array([[vehicle.speed]]),
                '_sign': np.array([[float(vehicle.direction)]]), '_j': np.zeros((1, 1)),
                '_last': np.array([[float(vehicle.last_step)]]),
                'ids': np.array([vehicle.vid], dtype=np.int64),
-               '_mode': np.zeros(1, np.int64), '_p': p[None], '_f': f[None]}
-        for name, values in (('_static', m.static_loads), ('_offsets', m.wheel_offsets),
-                             ('y', tyre_y(vehicle))):
+               '_mode': np.zeros(1, np.int64), '_air': np.zeros((1, cw), bool),
+               '_p': padded_step(m, self.dt, self.n_dof, cw)[None], '_g': g[None],
+               '_goff': goff[None]}
+        for name, values in (('_offsets', m.wheel_offsets), ('y', tyre_y(vehicle))):
             row[name] = np.zeros((1, cw))
             row[name][0, :w] = values
         row['real'] = np.arange(cw)[None] < w
-        u = np.zeros((1, 2 * cw))
+        zrow = np.zeros((1, c2 + 4 * cw + 1))
+        zrow[0, -1] = 1.0
+        u = zrow[:, c2:c2 + 2 * cw]
         travel = row['_start'] + row['_offsets']
         row['x'] = road_inputs(self.road, travel, row['_sign'], row['_speed'], u)
-        row['_u'] = u
-        row['_s'] = np.zeros((1, 2 * self.n_dof))
-        row['_s'][0, :n2] = start_state(m, 'quasi_static', u[0, _tyre_columns(w, cw)])
-        total = row['_static'] + np.matmul(f, np.concatenate([row['_s'], u], axis=1)[0])
+        zrow[0, :n2] = start_state(m, 'quasi_static', u[0, _tyre_columns(w, cw)])
+        total = goff[:cw] + g[:cw] @ np.concatenate([zrow[0, :c2], u[0]])
         row['contact'] = (total > 0.0) & row['real']
-        row['force'] = np.maximum(total, 0.0)
+        row['force'] = np.maximum(total, 0.0)[None]
+        row['_z'] = zrow
         for name in _PER_VEHICLE:
             setattr(self, name, np.concatenate([getattr(self, name), row[name]]))
+        self._views()
         self.vehicles.append(vehicle)
+        self._steps[vehicle.vid] = {0: row['_p'][0]}
         self.version += 1
         if self.unilateral and not row['contact'][0, :w].all():
             # A tyre the start already unloads: the Stepper's own rule decides its mode.
             i = len(self.vehicles) - 1
             stepper = self._stepper(i)
-            self._mode[i] = stepper.mode
+            self._set_mode(i, stepper.mode)
             self._read_back(i, stepper)
 
     def remove(self, keep: np.ndarray) -> list[VehicleInstance]:
@@ -186,8 +225,10 @@ class GroupStepper:
         gone = [v for v, k in zip(self.vehicles, keep) if not k]
         for v in gone:
             self._steppers.pop(v.vid, None)
+            self._steps.pop(v.vid, None)
         for name in _PER_VEHICLE:
             setattr(self, name, getattr(self, name)[keep])
+        self._views()
         self.vehicles = [v for v, k in zip(self.vehicles, keep) if k]
         self.version += 1
         return gone
@@ -213,21 +254,28 @@ class GroupStepper:
 
     def advance(self, z: np.ndarray, slope: np.ndarray) -> None:
         """Finish the step: elevation z (m) and slope (-) of the road at ``chainages()``."""
-        u_next = np.empty_like(self._u)
-        road_input(z, slope, self._sign, self._speed, u_next)
-        s_next = np.matmul(self._p, np.concatenate([self._s, self._u, u_next],
-                                                   axis=1)[..., None])[..., 0]
-        xu = np.concatenate([s_next, u_next], axis=1)
-        total = self._static + np.matmul(self._f, xu[..., None])[..., 0]
+        cw = self.n_wheels
+        road_input(z, slope, self._sign, self._speed, self._u_next)
+        s_next = np.matmul(self._p, self._z[..., None])[..., 0]
+        xu = np.concatenate([s_next, self._u_next], axis=1)
+        guards = np.matmul(self._g, xu[..., None])[..., 0]
+        guards += self._goff
+        total = guards[:, :cw]
         positive = total > 0.0
-        linear = self._mode == 0
+        self.contact = positive & self.real & ~self._air
+        self.force = np.where(self.contact, total, 0.0)
         if self.unilateral:
-            linear &= (positive | ~self.real).all(axis=1)
-        self.contact = positive & self.real
-        self.force = np.maximum(total, 0.0)
-        s_prev, self._s, self._u = self._s, s_next, u_next
-        for i in np.flatnonzero(~linear):
-            self._event_step(int(i), s_prev[i])
+            # The guards of ContactModel.distances: on the road F_w <= 0; in the air
+            # delta_w > 0 and F_w > 0.
+            crossed = np.where(self._air, positive & (guards[:, cw:] > 0.0), ~positive)
+            rows = np.flatnonzero((crossed & self.real).any(axis=1))
+        else:
+            rows = np.zeros(0, np.int64)
+        s_prev = self._s[rows]
+        self._s[:] = s_next
+        self._u[:] = self._u_next
+        for k, i in enumerate(rows):
+            self._event_step(int(i), s_prev[k])
 
     def _stepper(self, i: int) -> Stepper:
         v = self.vehicles[i]
@@ -237,6 +285,19 @@ class GroupStepper:
                               unilateral=self.unilateral, initial_state='quasi_static')
             self._steppers[v.vid] = stepper
         return stepper
+
+    def _set_mode(self, i: int, mode: int) -> None:
+        """Put vehicle ``i`` in contact ``mode``: its step matrix and airborne tyres."""
+        if mode == self._mode[i]:
+            return
+        v = self.vehicles[i]
+        steps = self._steps[v.vid]
+        p = steps.get(mode)
+        if p is None:
+            p = steps[mode] = padded_step(v.model, self.dt, self.n_dof, self.n_wheels, mode)
+        self._p[i] = p
+        self._mode[i] = mode
+        self._air[i] = (mode >> np.arange(self.n_wheels)) & 1 == 1
 
     def _event_step(self, i: int, s_prev: np.ndarray) -> None:
         """Step ``i`` from ``s_prev`` on its own Stepper (exact contact events)."""
@@ -248,7 +309,7 @@ class GroupStepper:
         self.events += 1
         self.lift_off_events += int(stepper.lift_offs.sum()) - before
         self._s[i, :n2] = stepper.state
-        self._mode[i] = stepper.mode
+        self._set_mode(i, stepper.mode)
         self._read_back(i, stepper)
 
     def _read_back(self, i: int, stepper: Stepper) -> None:

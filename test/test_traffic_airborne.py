@@ -1,10 +1,11 @@
 """
 Airborne vehicles in the group stepper: every step equals the vehicle's own Stepper run.
 
-A ``car_full`` on a rough road (ISO 8608 class D) leaves the road often and stays in the air for many steps.
-The group steps it in its airborne contact mode with that mode's exact step and sends it to its
-Stepper only in the steps where a guard is crossed; force, contact, state and the lift-off and
-landing counts must still be those of one Stepper per vehicle, over the whole run.
+A ``car_full`` on a rough road (ISO 8608 class D) leaves the road often and stays in the air
+for many steps. The group steps it in its airborne contact mode with that mode's exact step and
+sends it to its Stepper only in the steps where a guard is crossed; force, contact, state and
+the lift-off and landing counts must still be those of one Stepper per vehicle, over the whole
+run.
 """
 import numpy as np
 

@@ -73,6 +73,22 @@ _SERIES_COEF = np.array([[_INV_FACTORIAL[k], _INV_FACTORIAL[k + 1], _INV_FACTORI
                          for k in range(61)])
 
 
+def _series_terms(rho: float) -> int:
+    """Terms of the series past the first for rho: the first k with rho^k / k! <= 1.4e-17."""
+    k_max, term = 0, 1.0
+    while term > 1.4e-17 and k_max < 60:
+        k_max += 1
+        term *= rho / k_max
+    return k_max
+
+
+#: Most terms of the series (past the first), reached at rho = _SERIES_NORM_LIMIT.
+_K_LIMIT = _series_terms(_SERIES_NORM_LIMIT)
+_K_RANGE = np.arange(_K_LIMIT + 1, dtype=float)
+#: Longest sub-step integrated in pieces (in series lengths); beyond it one expm.
+_MAX_PIECES = 8
+
+
 class ContactEvent(NamedTuple):
     """One contact switch: time (s), tyre index, ``'lift-off'`` or ``'landing'``."""
 
@@ -109,6 +125,7 @@ class ContactMode:
     b_t: np.ndarray            # B^T = [B_y^T; B_d^T] (2w x 2n)
     linear: VehicleModel | None = None   # mode 0: the model (its DiscreteModel is the step)
     _steps: dict = dataclasses.field(default_factory=dict)
+    powers: np.ndarray | None = None    # the stacked powers of the series (built on first use)
 
     def step_matrix(self, dt: float) -> np.ndarray:
         """Exact step over ``dt`` (cached): s1 = S @ [s0, y0, y'0, y1, y'1, 1]."""
@@ -129,16 +146,42 @@ class ContactMode:
         """
         Exact state after a sub-step of length ``h`` (s) from ``s0``, input u0 -> u1 (Hermite).
 
-        Same result as ``hermite_propagate`` (the Taylor series of the normalized-time step summed
-        by Horner's rule in the scaled state), with the per-mode work done once.
+        Same result as ``hermite_propagate`` (the Taylor series of the normalized-time step in
+        the scaled state), with the per-mode work done once. A sub-step too long for one series
+        is integrated in equal pieces, each driven by its part of the same Hermite cubic (a
+        cubic is its own Hermite interpolant): the same input, integrated exactly.
         """
-        n2 = s0.shape[0]
-        if n2 == 0:
+        if s0.shape[0] == 0:
             return np.zeros(0)
         rho = h * self.a_norm
-        if not rho <= _SERIES_NORM_LIMIT:
+        if rho <= _SERIES_NORM_LIMIT:
+            return self._series(h, rho, s0, u0, u1)
+        if not rho <= _SERIES_NORM_LIMIT * _MAX_PIECES:
             phi, gamma, gamma_f = hermite_step(self.A, self.B, h, self.f)
             return phi @ s0 + gamma @ np.concatenate([u0, u1]) + gamma_f
+        pieces = math.ceil(rho / _SERIES_NORM_LIMIT)
+        w = u0.shape[0] // 2
+        # The cubic y(sigma) = y0 + h y'0 sigma + c2 sigma^2 + c3 sigma^3, sigma = tau / h.
+        y0, hd0, hd1 = u0[:w], h * u0[w:], h * u1[w:]
+        dy = u1[:w] - y0
+        c2 = 3.0 * dy - 2.0 * hd0 - hd1
+        c3 = hd0 + hd1 - 2.0 * dy
+        hp = h / pieces
+        s, ua = s0, u0
+        for k in range(1, pieces + 1):
+            if k == pieces:
+                ub = u1
+            else:
+                sig = k / pieces
+                ub = np.concatenate([y0 + sig * (hd0 + sig * (c2 + sig * c3)),
+                                     (hd0 + sig * (2.0 * c2 + sig * 3.0 * c3)) / h])
+            s, ua = self._series(hp, hp * self.a_norm, s, ua, ub), ub
+        return s
+
+    def _series(self, h: float, rho: float, s0: np.ndarray, u0: np.ndarray,
+                u1: np.ndarray) -> np.ndarray:
+        """Sum the Taylor series of ``propagate`` (rho = h ||A_s|| within the series limit)."""
+        n2 = s0.shape[0]
         w = u0.shape[0] // 2
         # Taylor coefficients c_0..c_3 of the Hermite cubic in sigma = tau / h, per tyre, and the
         # forcing of sigma^j, g_j = h B_y c_j + B_d (j + 1) c_{j+1} (+ h f for j = 0), as one
@@ -163,19 +206,26 @@ class ContactMode:
         np.matmul(coef, self.b_t, out=vec[1:])
         vec[1] += h * self.f
         vec *= self.scale
-        sc = self.scale
-        k_max, term = 0, 1.0
-        while term > 1.4e-17 and k_max < 60:
-            k_max += 1
-            term *= rho / k_max
-        # s(h) = sum_k M^k a_k, a_k = s0 / k! + sum_j j! g_j / (k + j + 1)!, Horner's rule.
-        ak = _SERIES_COEF[:k_max + 1] @ vec
-        mt = self.a_scaled * h
-        r = ak[k_max]
-        for k in range(k_max - 1, -1, -1):
-            r = mt @ r
-            r += ak[k]
-        return r / sc
+        k_max = _series_terms(rho)
+        # s(h) = sum_k M^k a_k, a_k = s0 / k! + sum_j j! g_j / (k + j + 1)!, M = rho N with
+        # N = A_s / ||A_s||: sum_k N^k (rho^k a_k), one product with the stacked powers of N.
+        weights = _SERIES_COEF[:k_max + 1] * (rho ** _K_RANGE[:k_max + 1])[:, None]
+        ak = weights @ vec
+        r = ak.reshape(-1) @ self._powers()[:(k_max + 1) * n2]
+        return r / self.scale
+
+    def _powers(self) -> np.ndarray:
+        """Powers N^k of N = A_s / ||A_s||, k <= the series' longest, as rows (k, j), column i."""
+        if self.powers is None:
+            n2 = self.a_scaled.shape[0]
+            unit = self.a_scaled / self.a_norm if self.a_norm > 0.0 else self.a_scaled
+            stack = np.empty((_K_LIMIT + 1, n2, n2))
+            stack[0] = np.eye(n2)
+            for k in range(1, _K_LIMIT + 1):
+                stack[k] = unit @ stack[k - 1]
+            self.powers = np.ascontiguousarray(stack.transpose(0, 2, 1).reshape(-1, n2))
+            self.powers.setflags(write=False)
+        return self.powers
 
 
 @lru_cache(maxsize=64)

@@ -38,11 +38,15 @@ Each tyre has a signed distance to its switching surface (m)::
     airborne:   d_w = max(-delta_w, -F_w / k_w)  (landing where d_w < 0)
 
 A step of the current mode (one cached exact discretization per mode and dt) is checked at its
-end. If a tyre switched, the switching instant is located inside the step by regula falsi with the
-Illinois modification (bisection when it stalls) on the sub-step length tau: each trial integrates
-the sub-step [t_a, t_a + tau] exactly (an exact discretization of that length computed on the fly,
-``discretize.hermite_propagate``, with the road input over the sub-step again the cubic Hermite
-through y, y' at its ends: the road is known at every chainage), until the bracket is shorter than
+end. If a tyre switched, the switching instant is located inside the step on the sub-step length
+tau: each trial integrates the sub-step [t_a, t_a + tau] exactly (``ContactMode.propagate``: the
+Taylor series of the exact step, in pieces of the same input for a long sub-step, with the road
+input over the sub-step again the cubic Hermite through y, y' at its ends: the road is known at
+every chainage). A trial sits at the root of the cubic Hermite of the tyre's distance d(t)
+between the nearest points on either side (d' from the mode's x''), moved by tol / 4 past it
+toward the side not reached last, so that once that estimate is good two trials close the
+bracket; regula falsi with the Illinois modification takes over where no estimate lies in the
+bracket, bisection where it stops shrinking. The search ends when the bracket is shorter than
 ``tol`` (default 1e-12 s). The rest of the step is then integrated in the new mode the same way,
 and the search repeats if another switch happens (at most ``max_events`` per step). A tyre
 that switches and switches back between two checks (a contact or a flight shorter than the
@@ -407,56 +411,138 @@ class ContactModel:
     def _locate(self, cm: ContactMode, mode: int, ta: float, sa, ua, da: list, tb: float,
                 db: list, sb, ub, switched: list, road_at, tol: float):
         """
-        Earliest switching instant in (ta, tb]: regula falsi / Illinois, bisection fallback.
+        Earliest switching instant in (ta, tb]: bracketed cubic estimates, closing steps.
 
-        Returns the right end b of the final bracket (where the tyres switched) with the
-        distances, state and input there and the tyres that switch at b.
+        Each trial is placed at the root of the cubic Hermite of the target tyre's guard
+        distance d(t) (d and d' at the two nearest points on either side of the root), moved
+        by tol / 4 past it toward the side not tried last, so that two trials close the
+        bracket once the estimate is that good. Regula falsi (Illinois) takes over where an
+        estimate leaves the bracket, bisection where the bracket stops shrinking. Returns the
+        right end b of the final bracket (where the tyres switched) with the distances, state
+        and input there and the tyres that switch at b.
         """
-        a, fa_vec = ta, da
-        b, fb_vec = tb, db
-
-        def earliest(cands, fl, fr, left, right):
-            best, best_t = cands[0], math.inf
-            for j in cands:
-                den = fl[j] - fr[j]
-                est = left + (right - left) * (fl[j] / den if den > 0.0 else 0.5)
-                if est < best_t:
-                    best, best_t = j, est
-            return best
-
-        target = earliest(switched, fa_vec, fb_vec, a, b)
-        fa, fb = fa_vec[target], fb_vec[target]
-        side = 0
-        width_prev = [math.inf, math.inf]
+        h = tb - ta
+        left = _Point(ta, sa, ua, da, _end_curvature(ua, ub, h, False))
+        right = _Point(tb, sb, ub, db, _end_curvature(ua, ub, h, True))
+        target = _earliest(switched, da, db, ta, tb)
+        last_side, widths = 0, [math.inf, math.inf, math.inf]
         for _ in range(200):
-            width = b - a
+            width = right.t - left.t
             if width <= tol:
                 break
-            if width > 0.5 * width_prev[0]:
-                tau = 0.5 * (a + b)            # Illinois stalled over two iterations: bisect
-            else:
-                den = fa - fb
-                tau = a + width * (fa / den) if den > 0.0 else 0.5 * (a + b)
-            width_prev = [width_prev[1], width]
+            tau = self._estimate(cm, mode, target, left, right, last_side, widths, width, tol)
+            widths = widths[1:] + [width]
             margin = 0.25 * tol
-            tau = min(max(tau, a + margin), b - margin)
+            tau = min(max(tau, left.t + margin), right.t - margin)
             u_t = road_at(tau)
             s_t = cm.propagate(tau - ta, sa, ua, u_t)
             d_t, sw_t = self.distances(mode, s_t, u_t)
+            trial = _Point(tau, s_t, u_t, d_t, _end_curvature(ua, u_t, tau - ta, True))
             if sw_t:
                 if target not in sw_t:
-                    target = earliest(sw_t, fa_vec, d_t, a, tau)
-                    fa = fa_vec[target]
-                    side = 0
-                b, fb_vec, sb, ub, switched = tau, d_t, s_t, u_t, sw_t
-                fb = d_t[target]
-                if side == 1:
-                    fa *= 0.5
-                side = 1
+                    target = _earliest(sw_t, left.d, d_t, left.t, tau)
+                right, switched = trial, sw_t
+                last_side = 1
             else:
-                a, fa_vec = tau, d_t
-                fa = d_t[target]
-                if side == -1:
-                    fb *= 0.5
-                side = -1
-        return b, fb_vec, sb, ub, switched
+                left = trial
+                last_side = -1
+        return right.t, right.d, right.s, right.u, switched
+
+    def _estimate(self, cm, mode, target, left, right, last_side, widths, width, tol):
+        """Next trial time: the cubic's root pushed by tol / 4, else Illinois or bisection."""
+        if width > 0.5 * widths[0]:
+            return 0.5 * (left.t + right.t)        # not shrinking over three trials: bisect
+        fl, fr = left.d[target], right.d[target]
+        tau = _cubic_root(fl, fr, self._slope(cm, mode, target, left) * width,
+                          self._slope(cm, mode, target, right) * width)
+        if tau is not None:
+            # Past the estimate, toward the side the last trial did not reach.
+            return left.t + tau * width - 0.25 * tol * last_side
+        # Illinois: halve the weight of the end that stays.
+        if last_side == 1:
+            left.weight *= 0.5
+        elif last_side == -1:
+            right.weight *= 0.5
+        fl, fr = fl * left.weight, fr * right.weight
+        den = fl - fr
+        return left.t + width * (fl / den) if den > 0.0 else 0.5 * (left.t + right.t)
+
+    def _slope(self, cm: ContactMode, mode: int, j: int, point) -> float:
+        """Rate d'(t) (m/s) of tyre j's guard distance at ``point`` (its x'' in ``mode``)."""
+        n, w = self.n_dof, self.n_wheels
+        s, u = point.s, point.u
+        r = self.R[j]
+        xdd = cm.accel @ np.concatenate([s, u]) + cm.accel_f
+        gap_rate = float(u[w + j] - r @ s[n:])
+        force_rate = self.k[j] * gap_rate + self.c[j] * float(point.ydd[j] - r @ xdd)
+        if (mode >> j) & 1:
+            force, gap = self.forces(s, u)
+            if -float(gap[j]) >= -float(force[j]) / self.k[j]:
+                return -gap_rate
+            return -force_rate / self.k[j]
+        return force_rate / self.k[j]
+
+
+class _Point:
+    """One instant of the event search: time, state, input, distances, road curvature y''."""
+
+    __slots__ = ('t', 's', 'u', 'd', 'ydd', 'weight')
+
+    def __init__(self, t, s, u, d, ydd) -> None:
+        self.t, self.s, self.u, self.d, self.ydd, self.weight = t, s, u, d, ydd, 1.0
+
+
+def _end_curvature(u0: np.ndarray, u1: np.ndarray, h: float, end: bool) -> np.ndarray:
+    """Return y'' (m/s^2) per tyre of the Hermite cubic u0 -> u1 over h, at its end (or start)."""
+    w = u0.shape[0] // 2
+    if not h > 0.0:
+        return np.zeros(w)
+    dy = u1[:w] - u0[:w]
+    c2 = 3.0 * dy - h * (2.0 * u0[w:] + u1[w:])
+    c3 = h * (u0[w:] + u1[w:]) - 2.0 * dy
+    return (2.0 * c2 + 6.0 * c3 if end else 2.0 * c2) / (h * h)
+
+
+def _cubic_root(f0: float, f1: float, g0: float, g1: float) -> float | None:
+    """
+    First root in (0, 1) of the cubic Hermite p with p(0) = f0 > 0 >= p(1) = f1, p' = g0, g1.
+
+    None where the data are not finite or p has no sign change on the grid of eighths.
+    """
+    c2 = 3.0 * (f1 - f0) - 2.0 * g0 - g1
+    c3 = 2.0 * (f0 - f1) + g0 + g1
+    if not (math.isfinite(c2) and math.isfinite(c3) and f0 > 0.0 >= f1):
+        return None
+    lo, p_lo = 0.0, f0
+    for k in range(1, 9):
+        hi = k / 8.0
+        p_hi = f0 + hi * (g0 + hi * (c2 + hi * c3))
+        if p_hi <= 0.0:
+            break
+        lo, p_lo = hi, p_hi
+    else:
+        return None
+    for _ in range(60):                        # Illinois on the cubic itself
+        den = p_lo - p_hi
+        mid = lo + (hi - lo) * (p_lo / den) if den > 0.0 else 0.5 * (lo + hi)
+        p_mid = f0 + mid * (g0 + mid * (c2 + mid * c3))
+        if p_mid <= 0.0:
+            hi, p_hi = mid, p_mid
+            p_lo *= 0.5
+        else:
+            lo, p_lo = mid, p_mid
+            p_hi *= 0.5
+        if hi - lo <= 1e-15:
+            break
+    return hi
+
+
+def _earliest(cands: list, fl: list, fr: list, left: float, right: float) -> int:
+    """Return the tyre of ``cands`` whose linear estimate of its switch comes first."""
+    best, best_t = cands[0], math.inf
+    for j in cands:
+        den = fl[j] - fr[j]
+        est = left + (right - left) * (fl[j] / den if den > 0.0 else 0.5)
+        if est < best_t:
+            best, best_t = j, est
+    return best

@@ -522,19 +522,23 @@ def _cubic_root(f0: float, f1: float, g0: float, g1: float) -> float | None:
         lo, p_lo = hi, p_hi
     else:
         return None
-    for _ in range(60):                        # Illinois on the cubic itself
-        den = p_lo - p_hi
-        mid = lo + (hi - lo) * (p_lo / den) if den > 0.0 else 0.5 * (lo + hi)
-        p_mid = f0 + mid * (g0 + mid * (c2 + mid * c3))
-        if p_mid <= 0.0:
-            hi, p_hi = mid, p_mid
-            p_lo *= 0.5
+    # Newton on the cubic inside [lo, hi], bisection where a step leaves it.
+    x = lo + (hi - lo) * p_lo / (p_lo - p_hi)
+    for _ in range(30):
+        p = f0 + x * (g0 + x * (c2 + x * c3))
+        if p > 0.0:
+            lo = x
         else:
-            lo, p_lo = mid, p_mid
-            p_hi *= 0.5
-        if hi - lo <= 1e-15:
-            break
-    return hi
+            hi = x
+        slope = g0 + x * (2.0 * c2 + 3.0 * x * c3)
+        step = p / slope if slope != 0.0 else math.inf
+        x_new = x - step
+        if not lo < x_new < hi:
+            x_new = 0.5 * (lo + hi)
+        elif abs(step) <= 1e-13:
+            return x_new
+        x = x_new
+    return x
 
 
 def _earliest(cands: list, fl: list, fr: list, left: float, right: float) -> int:

@@ -16,7 +16,8 @@ and the spring compressions delta_w), embedded in the padded layout. A step is::
 the numbers the single vehicle's Stepper computes, as stacks: the padded rows and columns are
 zero, so a vehicle's own entries are sums of its own products (their order of summation may
 differ from the Stepper's: agreement to rounding, ~1e-16 relative). Padded tyres (``real``
-False) stand at the front tyre's chainage, carry no force and are never in contact.
+False) stand at the front tyre's chainage, have no road input (the road is looked up at the
+tyres on the road only), carry no force and are never in contact.
 
 Lift-off stays exact. A vehicle in the air (mode m != 0) steps in the group with mode m's exact
 step as long as no tyre crosses its guard in the step; the guards are checked at the step's end
@@ -31,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from .fleet import tyre_y, VehicleInstance
-from .lanes import road_input, road_inputs
+from .lanes import road_inputs
 from ..contact import contact_model
 from ..discretize import discretize
 from ..models import start_state, VehicleModel
@@ -96,7 +97,8 @@ class GroupStepper:
     of the current step are ``ids`` (N,), and per tyre slot (N, w), padded: ``real`` (True for
     a tyre of the vehicle), ``force`` (N, compression positive, 0 in the air and padded),
     ``contact``, ``x`` (road chainage, m), ``z`` (road elevation, m), ``y`` (lateral position,
-    m); ``state`` (N, 2n, padded with 0) and ``local_step`` (N,). They are the group's own
+    m); ``state`` (N, 2n, padded with 0) and ``local_step`` (N,); ``tyre_index`` the flat
+    positions of the tyres on the road in those (N, w) arrays. They are the group's own
     arrays: read them, do not modify them. ``lift_off_events`` counts the lift-offs of every
     vehicle so far (also of those removed), as their Steppers locate them; ``events`` the
     vehicle steps taken on a Stepper. Vehicles stay in the order they were added.
@@ -130,11 +132,24 @@ class GroupStepper:
         self._views()
 
     def _views(self) -> None:
-        """Name the parts of ``_z``: state S, road input U now and U' at the next step."""
+        """After a change of members: name the parts of ``_z``, index the vehicles' tyres."""
         c2, w = 2 * self.n_dof, self.n_wheels
+        k = c2 + 4 * w + 1
         self._s = self._z[:, :c2]
         self._u = self._z[:, c2:c2 + 2 * w]
         self._u_next = self._z[:, c2 + 2 * w:c2 + 4 * w]
+        # [S', U'] of a step; then the next [S, U] (one copy).
+        self._xu = np.empty((len(self._z), c2 + 2 * w))
+        self._guards = np.empty((len(self._z), 2 * w))
+        rows, cols = np.nonzero(self.real)
+        #: Flat positions of the tyres on the road in the (N, w) outputs, in vehicle order.
+        self.tyre_index = rows * w + cols
+        # Flat positions of their y (now) and y, y' (next step) in _z.
+        self._y_index = rows * k + c2 + cols
+        self._next_y = self._y_index + 2 * w
+        self._next_yd = self._y_index + 3 * w
+        self._vs = (self._speed * self._sign)[rows, 0]
+        self._live = self.real & ~self._air
 
     # -- outputs -----------------------------------------------------------------------------
     @property
@@ -149,8 +164,12 @@ class GroupStepper:
 
     @property
     def z(self) -> np.ndarray:
-        """Road elevation under each tyre, m (the road input y the model is driven by)."""
+        """Road elevation under each tyre slot, m (the road input y; 0 at padded slots)."""
         return self._u[:, :self.n_wheels]
+
+    def tyre_z(self) -> np.ndarray:
+        """Road elevation under the tyres on the road (``tyre_index`` order), m: a new array."""
+        return self._z.take(self._y_index)
 
     @property
     def state(self) -> np.ndarray:
@@ -202,6 +221,7 @@ class GroupStepper:
         u = zrow[:, c2:c2 + 2 * cw]
         travel = row['_start'] + row['_offsets']
         row['x'] = road_inputs(self.road, travel, row['_sign'], row['_speed'], u)
+        u[:, w:cw] = u[:, cw + w:] = 0.0      # padded tyres: no road input
         zrow[0, :n2] = start_state(m, 'quasi_static', u[0, _tyre_columns(w, cw)])
         total = goff[:cw] + g[:cw] @ np.concatenate([zrow[0, :c2], u[0]])
         row['contact'] = (total > 0.0) & row['real']
@@ -241,39 +261,41 @@ class GroupStepper:
 
     def chainages(self) -> np.ndarray:
         """
-        Begin a step: return the road chainage (N, w) of every tyre slot at the next step, m.
+        Begin a step: return the road chainage of every tyre on the road at the next step, m.
 
-        ``advance`` with the road's elevation and slope there finishes the step (``step``
-        does both; ``TrafficSim`` looks the road up once for everything in between).
+        The tyres in vehicle order (``tyre_index``); ``x`` holds every tyre slot. ``advance``
+        with the road's elevation and slope there finishes the step (``step`` does both;
+        ``TrafficSim`` looks the road up once for everything in between).
         """
         self._j += 1.0
         # Travel chainages as the Stepper computes them: start + v (j dt), + offset per tyre.
         front = self._start + self._speed * (self._j * self.dt)
-        self.x = np.multiply(front + self._offsets, self._sign)
-        return self.x
+        np.multiply(front + self._offsets, self._sign, out=self.x)
+        return self.x.take(self.tyre_index)
 
     def advance(self, z: np.ndarray, slope: np.ndarray) -> None:
         """Finish the step: elevation z (m) and slope (-) of the road at ``chainages()``."""
-        cw = self.n_wheels
-        road_input(z, slope, self._sign, self._speed, self._u_next)
-        s_next = np.matmul(self._p, self._z[..., None])[..., 0]
-        xu = np.concatenate([s_next, self._u_next], axis=1)
-        guards = np.matmul(self._g, xu[..., None])[..., 0]
+        cw, c2, zb, xu = self.n_wheels, 2 * self.n_dof, self._z, self._xu
+        # The road input [y, y'] of the tyres; y' = v dz_m/ds = (v sign) z'(sign s), exactly.
+        zb.put(self._next_y, z)
+        zb.put(self._next_yd, slope * self._vs)
+        np.matmul(self._p, zb[..., None], out=xu[:, :c2, None])
+        xu[:, c2:] = self._u_next
+        guards = np.matmul(self._g, xu[..., None], out=self._guards[..., None])[..., 0]
         guards += self._goff
         total = guards[:, :cw]
         positive = total > 0.0
-        self.contact = positive & self.real & ~self._air
+        self.contact = positive & self._live
         self.force = np.where(self.contact, total, 0.0)
         if self.unilateral:
             # The guards of ContactModel.distances: on the road F_w <= 0; in the air
             # delta_w > 0 and F_w > 0.
-            crossed = np.where(self._air, positive & (guards[:, cw:] > 0.0), ~positive)
-            rows = np.flatnonzero((crossed & self.real).any(axis=1))
+            crossed = (self._live > positive) | (self._air & positive & (guards[:, cw:] > 0.0))
+            rows = np.flatnonzero(crossed.any(axis=1))
         else:
             rows = np.zeros(0, np.int64)
         s_prev = self._s[rows]
-        self._s[:] = s_next
-        self._u[:] = self._u_next
+        zb[:, :c2 + 2 * cw] = xu
         for k, i in enumerate(rows):
             self._event_step(int(i), s_prev[k])
 
@@ -298,6 +320,7 @@ class GroupStepper:
         self._p[i] = p
         self._mode[i] = mode
         self._air[i] = (mode >> np.arange(self.n_wheels)) & 1 == 1
+        self._live[i] = self.real[i] & ~self._air[i]
 
     def _event_step(self, i: int, s_prev: np.ndarray) -> None:
         """Step ``i`` from ``s_prev`` on its own Stepper (exact contact events)."""

@@ -126,9 +126,9 @@ class TrafficSim:
         """(vehicle, wheel, y) of the tyres on the road, kept while none enters or leaves."""
         g = self.group
         if self._layout is None or self._layout[0] != g.version:
-            real = g.real
-            vehicle = np.broadcast_to(g.ids[:, None], real.shape)[real]
-            self._layout = (g.version, vehicle, np.nonzero(real)[1], g.y[real])
+            index = g.tyre_index
+            self._layout = (g.version, np.repeat(g.ids, g.real.sum(axis=1)),
+                            index % g.n_wheels, g.y.take(index))
         return self._layout[1:]
 
     def loads(self) -> StepLoads:
@@ -140,6 +140,6 @@ class TrafficSim:
         """
         g = self.group
         vehicle, wheel, y = self._tyre_layout()
-        real = g.real
-        return StepLoads(self.t, vehicle, wheel, g.x[real], y, g.z[real], g.force[real],
-                         g.contact[real])
+        index = g.tyre_index
+        return StepLoads(self.t, vehicle, wheel, g.x.take(index), y, g.tyre_z(),
+                         g.force.take(index), g.contact.take(index))

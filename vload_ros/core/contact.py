@@ -90,7 +90,7 @@ def _series_terms(rho: float) -> int:
 _K_LIMIT = _series_terms(_SERIES_NORM_LIMIT)
 _K_RANGE = np.arange(_K_LIMIT + 1, dtype=float)
 #: Longest sub-step integrated in pieces (in series lengths); beyond it one expm.
-_MAX_PIECES = 8
+_MAX_PIECES = 4
 
 
 class ContactEvent(NamedTuple):
@@ -130,6 +130,7 @@ class ContactMode:
     linear: VehicleModel | None = None   # mode 0: the model (its DiscreteModel is the step)
     _steps: dict = dataclasses.field(default_factory=dict)
     powers: np.ndarray | None = None    # the stacked powers of the series (built on first use)
+    b_pair: np.ndarray | None = None    # [B_y^T, B_d^T] side by side (built on first use)
 
     def step_matrix(self, dt: float) -> np.ndarray:
         """Exact step over ``dt`` (cached): s1 = S @ [s0, y0, y'0, y1, y'1, 1]."""
@@ -187,27 +188,22 @@ class ContactMode:
         """Sum the Taylor series of ``propagate`` (rho = h ||A_s|| within the series limit)."""
         n2 = s0.shape[0]
         w = u0.shape[0] // 2
-        # Taylor coefficients c_0..c_3 of the Hermite cubic in sigma = tau / h, per tyre, and the
-        # forcing of sigma^j, g_j = h B_y c_j + B_d (j + 1) c_{j+1} (+ h f for j = 0), as one
-        # product [h c_j, (j + 1) c_{j+1}] @ [B_y^T; B_d^T].
-        coef = np.empty((4, 2 * w))
-        y0 = u0[:w]
-        hd0 = h * u0[w:]
-        hd1 = h * u1[w:]
-        dy = u1[:w] - y0
-        c2 = 3.0 * dy - 2.0 * hd0 - hd1
-        c3 = hd0 + hd1 - 2.0 * dy
-        coef[0, :w] = h * y0
-        coef[0, w:] = hd0
-        coef[1, :w] = h * hd0
-        coef[1, w:] = 2.0 * c2
-        coef[2, :w] = h * c2
-        coef[2, w:] = 3.0 * c3
-        coef[3, :w] = h * c3
-        coef[3, w:] = 0.0
+        # The forcing of sigma^j (sigma = tau / h), g_j = h B_y c_j + (j + 1) B_d c_{j+1} (+ h f
+        # for j = 0), from the Taylor coefficients of the Hermite cubic, c_0 = y0, c_1 = h y'0,
+        # c_2 = 3 dy - 2 h y'0 - h y'1, c_3 = h y'0 + h y'1 - 2 dy (dy = y1 - y0): linear in
+        # q = [y0, h y'0, dy, h y'1], g = W(h) @ [q_i B_y^T; q_i B_d^T]_i (i = 0..3).
+        weights_g = np.array([[h, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+                              [0.0, 0.0, h, -4.0, 0.0, 6.0, 0.0, -2.0],
+                              [0.0, 0.0, -2.0 * h, 3.0, 3.0 * h, -6.0, -h, 3.0],
+                              [0.0, 0.0, h, 0.0, -2.0 * h, 0.0, h, 0.0]])
+        q = np.empty((4, w))
+        q[0] = u0[:w]
+        np.multiply(u0[w:], h, out=q[1])
+        np.subtract(u1[:w], u0[:w], out=q[2])
+        np.multiply(u1[w:], h, out=q[3])
         vec = np.empty((5, n2))
         vec[0] = s0
-        np.matmul(coef, self.b_t, out=vec[1:])
+        np.matmul(weights_g, (q @ self._b_pair()).reshape(8, n2), out=vec[1:])
         vec[1] += h * self.f
         vec *= self.scale
         k_max = _series_terms(rho)
@@ -217,6 +213,14 @@ class ContactMode:
         ak = weights @ vec
         r = ak.reshape(-1) @ self._powers()[:(k_max + 1) * n2]
         return r / self.scale
+
+    def _b_pair(self) -> np.ndarray:
+        """Return [B_y^T, B_d^T] side by side (w x 4n): q_i times it is [q_i B_y^T, q_i B_d^T]."""
+        if self.b_pair is None:
+            w = self.b_t.shape[0] // 2
+            self.b_pair = np.ascontiguousarray(np.hstack([self.b_t[:w], self.b_t[w:]]))
+            self.b_pair.setflags(write=False)
+        return self.b_pair
 
     def _powers(self) -> np.ndarray:
         """Powers N^k of N = A_s / ||A_s||, k <= the series' longest, as rows (k, j), column i."""

@@ -131,6 +131,7 @@ class ContactMode:
     _steps: dict = dataclasses.field(default_factory=dict)
     powers: np.ndarray | None = None    # the stacked powers of the series (built on first use)
     b_pair: np.ndarray | None = None    # [B_y^T, B_d^T] side by side (built on first use)
+    rates: tuple | None = None          # the guard rates of the event search (ContactModel)
 
     def step_matrix(self, dt: float) -> np.ndarray:
         """Exact step over ``dt`` (cached): s1 = S @ [s0, y0, y'0, y1, y'1, 1]."""
@@ -426,8 +427,8 @@ class ContactModel:
         and input there and the tyres that switch at b.
         """
         h = tb - ta
-        left = _Point(ta, sa, ua, da, _end_curvature(ua, ub, h, False))
-        right = _Point(tb, sb, ub, db, _end_curvature(ua, ub, h, True))
+        left = _Point(ta, sa, ua, da, (ua, ub, h, False))
+        right = _Point(tb, sb, ub, db, (ua, ub, h, True))
         target = _earliest(switched, da, db, ta, tb)
         last_side, widths = 0, [math.inf, math.inf, math.inf]
         for _ in range(200):
@@ -441,7 +442,7 @@ class ContactModel:
             u_t = road_at(tau)
             s_t = cm.propagate(tau - ta, sa, ua, u_t)
             d_t, sw_t = self.distances(mode, s_t, u_t)
-            trial = _Point(tau, s_t, u_t, d_t, _end_curvature(ua, u_t, tau - ta, True))
+            trial = _Point(tau, s_t, u_t, d_t, (ua, u_t, tau - ta, True))
             if sw_t:
                 if target not in sw_t:
                     target = _earliest(sw_t, left.d, d_t, left.t, tau)
@@ -473,38 +474,61 @@ class ContactModel:
 
     def _slope(self, cm: ContactMode, mode: int, j: int, point) -> float:
         """Rate d'(t) (m/s) of tyre j's guard distance at ``point`` (its x'' in ``mode``)."""
-        n, w = self.n_dof, self.n_wheels
-        s, u = point.s, point.u
-        r = self.R[j]
-        xdd = cm.accel @ np.concatenate([s, u]) + cm.accel_f
-        gap_rate = float(u[w + j] - r @ s[n:])
-        force_rate = self.k[j] * gap_rate + self.c[j] * float(point.ydd[j] - r @ xdd)
+        slope = point.slopes.get(j)
+        if slope is not None:
+            return slope
+        w = self.n_wheels
+        rate_map, rate_offset = self._rates(cm)
+        rates = rate_map @ np.concatenate([point.s, point.u])
+        gap_rate = float(rates[w + j])
+        force_rate = float(rates[j]) + rate_offset[j] + self.c[j] * point.curvature(j)
+        slope = force_rate / self.k[j]
         if (mode >> j) & 1:
-            force, gap = self.forces(s, u)
+            force, gap = self.forces(point.s, point.u)
             if -float(gap[j]) >= -float(force[j]) / self.k[j]:
-                return -gap_rate
-            return -force_rate / self.k[j]
-        return force_rate / self.k[j]
+                slope = -gap_rate
+            else:
+                slope = -slope
+        point.slopes[j] = slope
+        return slope
+
+    def _rates(self, cm: ContactMode) -> tuple:
+        """
+        Return (map, offset) of the guard rates of ``cm``: [F', delta'] = map @ [s, u] + offset.
+
+        F'_w = k_w (y'_w - R_w x') + c_w (y''_w - R_w x'') without its c_w y''_w (the road's
+        curvature, not in [s, u]); delta'_w = y'_w - R_w x'; x'' = accel @ [s, u] + accel_f.
+        """
+        if cm.rates is None:
+            n, w = self.n_dof, self.n_wheels
+            r = self.R
+            gap = np.hstack([np.zeros((w, n)), -r, np.zeros((w, w)), np.eye(w)])
+            force = self.k[:, None] * gap - self.c[:, None] * (r @ cm.accel)
+            offset = [float(v) for v in -self.c * (r @ cm.accel_f)]
+            cm.rates = (np.ascontiguousarray(np.vstack([force, gap])), offset)
+        return cm.rates
 
 
 class _Point:
-    """One instant of the event search: time, state, input, distances, road curvature y''."""
+    """One instant of the event search: time, state, input, distances, its input segment."""
 
-    __slots__ = ('t', 's', 'u', 'd', 'ydd', 'weight')
+    __slots__ = ('t', 's', 'u', 'd', 'segment', 'weight', 'slopes')
 
-    def __init__(self, t, s, u, d, ydd) -> None:
-        self.t, self.s, self.u, self.d, self.ydd, self.weight = t, s, u, d, ydd, 1.0
+    def __init__(self, t, s, u, d, segment) -> None:
+        self.t, self.s, self.u, self.d, self.segment = t, s, u, d, segment
+        self.weight, self.slopes = 1.0, {}
 
-
-def _end_curvature(u0: np.ndarray, u1: np.ndarray, h: float, end: bool) -> np.ndarray:
-    """Return y'' (m/s^2) per tyre of the Hermite cubic u0 -> u1 over h, at its end (or start)."""
-    w = u0.shape[0] // 2
-    if not h > 0.0:
-        return np.zeros(w)
-    dy = u1[:w] - u0[:w]
-    c2 = 3.0 * dy - h * (2.0 * u0[w:] + u1[w:])
-    c3 = h * (u0[w:] + u1[w:]) - 2.0 * dy
-    return (2.0 * c2 + 6.0 * c3 if end else 2.0 * c2) / (h * h)
+    def curvature(self, j: int) -> float:
+        """Return y''_j (m/s^2) of the Hermite cubic of the point's segment, at the point."""
+        u0, u1, h, end = self.segment
+        if not h > 0.0:
+            return 0.0
+        w = u0.shape[0] // 2
+        dy = float(u1[j] - u0[j])
+        yd0, yd1 = float(u0[w + j]), float(u1[w + j])
+        c2 = 3.0 * dy - h * (2.0 * yd0 + yd1)
+        c3 = h * (yd0 + yd1) - 2.0 * dy
+        return (2.0 * c2 + 6.0 * c3 if end else 2.0 * c2) / (h * h)
 
 
 def _cubic_root(f0: float, f1: float, g0: float, g1: float) -> float | None:

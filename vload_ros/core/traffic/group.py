@@ -150,6 +150,7 @@ class GroupStepper:
         self._next_yd = self._y_index + 3 * w
         self._vs = (self._speed * self._sign)[rows, 0]
         self._live = self.real & ~self._air
+        self._air_rows = np.flatnonzero(self._mode)
 
     # -- outputs -----------------------------------------------------------------------------
     @property
@@ -288,10 +289,14 @@ class GroupStepper:
         self.contact = positive & self._live
         self.force = np.where(self.contact, total, 0.0)
         if self.unilateral:
-            # The guards of ContactModel.distances: on the road F_w <= 0; in the air
-            # delta_w > 0 and F_w > 0.
-            crossed = (self._live > positive) | (self._air & positive & (guards[:, cw:] > 0.0))
-            rows = np.flatnonzero(crossed.any(axis=1))
+            # The guards of ContactModel.distances: on the road F_w <= 0 (a live tyre not in
+            # contact); in the air delta_w > 0 and F_w > 0 (only vehicles in the air).
+            crossed = (self._live ^ self.contact).any(axis=1)
+            air = self._air_rows
+            if air.size:
+                crossed[air] |= (self._air[air] & positive[air]
+                                 & (guards[air, cw:] > 0.0)).any(axis=1)
+            rows = np.flatnonzero(crossed)
         else:
             rows = np.zeros(0, np.int64)
         s_prev = self._s[rows]
@@ -321,6 +326,7 @@ class GroupStepper:
         self._mode[i] = mode
         self._air[i] = (mode >> np.arange(self.n_wheels)) & 1 == 1
         self._live[i] = self.real[i] & ~self._air[i]
+        self._air_rows = np.flatnonzero(self._mode)
 
     def _event_step(self, i: int, s_prev: np.ndarray) -> None:
         """Step ``i`` from ``s_prev`` on its own Stepper (exact contact events)."""

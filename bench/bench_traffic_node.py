@@ -130,6 +130,7 @@ def core_costs(args, steps: int = 2000) -> None:
         cloud.pack(1, 2, sim.loads())
     traffic_us = (time.process_time() - c0) / steps * 1e6
     events = (sim.group.events - events) / steps
+    parts = _part_costs(sim, cloud, steps)
     # The same vehicles, each as a vehicle_node integrates and packs it (loads only).
     singles = []
     for v in sim.vehicles():
@@ -146,10 +147,43 @@ def core_costs(args, steps: int = 2000) -> None:
     print(f'0. CPU per step in this process (no DDS), {sim.size} vehicles, {sim.tyres} tyres, '
           f'{args.road}:')
     print(f"  traffic (TrafficSim.step + loads + the cloud's bytes): {traffic_us:.0f} us per "
-          f'step; {events:.2f} vehicles per step on their own Stepper (a tyre leaving or in the '
-          'air)')
+          f'step; {events:.2f} vehicles per step on their own Stepper (a tyre lifting off or '
+          'landing in the step)')
+    print('  its parts (a run with each part timed, so a little above):',
+          ', '.join(f'{name} {us:.0f}' for name, us in parts.items()), 'us per step')
     print(f"  one Stepper + message bytes per vehicle (vehicle_node's path, loads only): "
           f'{single_us:.0f} us per step; ratio {single_us / traffic_us:.1f}')
+
+
+def _part_costs(sim, cloud, steps: int) -> dict:
+    """CPU per step (us) of the parts of the traffic's step, each call timed, over ``steps``."""
+    group = sim.group
+    cpu = dict.fromkeys(('step', 'chainages', 'advance', 'event steps', 'loads + bytes'), 0.0)
+
+    def timed(name, fn):
+        def call(*args):
+            c0 = time.process_time()
+            out = fn(*args)
+            cpu[name] += time.process_time() - c0
+            return out
+        return call
+
+    for name, attr in (('chainages', 'chainages'), ('advance', 'advance'),
+                       ('event steps', '_event_step')):
+        setattr(group, attr, timed(name, getattr(group, attr)))
+    step, loads = timed('step', sim.step), timed('loads + bytes', lambda: cloud.pack(
+        1, 2, sim.loads()))
+    for _ in range(steps):
+        step()
+        loads()
+    for attr in ('chainages', 'advance', '_event_step'):
+        delattr(group, attr)
+    us = {k: v / steps * 1e6 for k, v in cpu.items()}
+    return {'road lookup and the rest of TrafficSim.step':
+            us['step'] - us['chainages'] - us['advance'], 'chainages': us['chainages'],
+            'group advance': us['advance'] - us['event steps'],
+            'event steps (own Steppers)': us['event steps'], 'loads + cloud bytes':
+            us['loads + bytes']}
 
 
 def real_time(ctx, args, label, settings):

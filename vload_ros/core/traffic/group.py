@@ -6,12 +6,13 @@ capacity (``n_dof`` DOFs, ``n_wheels`` tyres): the step inputs ``Z`` (N, 2n + 4w
 [S, U, U', 1] (state, road input [y, y'] per tyre now and at the next step, the constant 1),
 each vehicle's step matrix ``P_i = [Phi_m, Gamma_m, gamma_f,m]`` of its current contact mode m
 (``ContactMode.step_matrix``: the linear model's ``DiscreteModel`` in mode 0; parameter scatter
-makes them differ) and its guard map ``G_i`` (``ContactModel.guard_map``: the tyre forces F_w
-and the spring compressions delta_w), embedded in the padded layout. A step is::
+makes them differ) and its guard map ``[F_i; D_i]`` (``ContactModel.guard_map``: the tyre
+forces F_w and the spring compressions delta_w), embedded in the padded layout. A step is::
 
-    U'  = road input at every tyre at the next step              (one road lookup, all tyres)
-    S'  = P @ [S, U, U', 1]                                       (one batched product)
-    [F, delta] = G @ [S', U'] + [S_w, S_w / k_w]                  (one batched product)
+    U'     = road input at the tyres at the next step            (one road lookup, all tyres)
+    S'     = P @ [S, U, U', 1]                                    (one batched product)
+    F      = F @ [S', U'] + S_w                                   (one batched product)
+    delta  = D @ [S', U'] + S_w / k_w                             (the vehicles in the air)
 
 the numbers the single vehicle's Stepper computes, as stacks: the padded rows and columns are
 zero, so a vehicle's own entries are sums of its own products (their order of summation may
@@ -38,7 +39,7 @@ from ..discretize import discretize
 from ..models import start_state, VehicleModel
 from ..stepper import Stepper
 
-_PER_VEHICLE = ('_z', '_p', '_g', '_goff', '_offsets', '_start', '_speed', '_sign', '_j',
+_PER_VEHICLE = ('_z', '_p', '_f', '_gap', '_goff', '_offsets', '_start', '_speed', '_sign', '_j',
                 '_last', 'ids', '_mode', '_air', 'real', 'force', 'x', 'y', 'contact')
 
 
@@ -113,7 +114,8 @@ class GroupStepper:
         self.vehicles: list[VehicleInstance] = []
         self._z = np.zeros((0, c2 + 4 * w + 1))
         self._p = np.zeros((0, c2, c2 + 4 * w + 1))
-        self._g = np.zeros((0, 2 * w, c2 + 2 * w))
+        self._f = np.zeros((0, w, c2 + 2 * w))
+        self._gap = np.zeros((0, w, c2 + 2 * w))
         self._goff = np.zeros((0, 2 * w))
         for name in ('_offsets', 'force', 'x', 'y'):
             setattr(self, name, np.zeros((0, w)))
@@ -140,7 +142,7 @@ class GroupStepper:
         self._u_next = self._z[:, c2 + 2 * w:c2 + 4 * w]
         # [S', U'] of a step; then the next [S, U] (one copy).
         self._xu = np.empty((len(self._z), c2 + 2 * w))
-        self._guards = np.empty((len(self._z), 2 * w))
+        self._total = np.empty((len(self._z), w))
         rows, cols = np.nonzero(self.real)
         #: Flat positions of the tyres on the road in the (N, w) outputs, in vehicle order.
         self.tyre_index = rows * w + cols
@@ -211,7 +213,8 @@ class GroupStepper:
                '_last': np.array([[float(vehicle.last_step)]]),
                'ids': np.array([vehicle.vid], dtype=np.int64),
                '_mode': np.zeros(1, np.int64), '_air': np.zeros((1, cw), bool),
-               '_p': padded_step(m, self.dt, self.n_dof, cw)[None], '_g': g[None],
+               '_p': padded_step(m, self.dt, self.n_dof, cw)[None], '_f': g[None, :cw],
+               '_gap': g[None, cw:],
                '_goff': goff[None]}
         for name, values in (('_offsets', m.wheel_offsets), ('y', tyre_y(vehicle))):
             row[name] = np.zeros((1, cw))
@@ -282,9 +285,8 @@ class GroupStepper:
         zb.put(self._next_yd, slope * self._vs)
         np.matmul(self._p, zb[..., None], out=xu[:, :c2, None])
         xu[:, c2:] = self._u_next
-        guards = np.matmul(self._g, xu[..., None], out=self._guards[..., None])[..., 0]
-        guards += self._goff
-        total = guards[:, :cw]
+        total = np.matmul(self._f, xu[..., None], out=self._total[..., None])[..., 0]
+        total += self._goff[:, :cw]
         positive = total > 0.0
         self.contact = positive & self._live
         self.force = np.where(self.contact, total, 0.0)
@@ -294,8 +296,8 @@ class GroupStepper:
             crossed = (self._live ^ self.contact).any(axis=1)
             air = self._air_rows
             if air.size:
-                crossed[air] |= (self._air[air] & positive[air]
-                                 & (guards[air, cw:] > 0.0)).any(axis=1)
+                gap = np.matmul(self._gap[air], xu[air, :, None])[..., 0] + self._goff[air, cw:]
+                crossed[air] |= (self._air[air] & positive[air] & (gap > 0.0)).any(axis=1)
             rows = np.flatnonzero(crossed)
         else:
             rows = np.zeros(0, np.int64)

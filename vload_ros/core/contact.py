@@ -541,18 +541,21 @@ def _cubic_root(f0: float, f1: float, g0: float, g1: float) -> float | None:
     c3 = 2.0 * (f0 - f1) + g0 + g1
     if not (math.isfinite(c2) and math.isfinite(c3) and f0 > 0.0 >= f1):
         return None
-    lo, p_lo = 0.0, f0
-    for k in range(1, 9):
-        hi = k / 8.0
-        p_hi = f0 + hi * (g0 + hi * (c2 + hi * c3))
-        if p_hi <= 0.0:
-            break
-        lo, p_lo = hi, p_hi
-    else:
-        return None
+    lo, p_lo, hi, p_hi = 0.0, f0, 1.0, f1
+    vertex = -c2 / (3.0 * c3) if c3 != 0.0 else -1.0
+    if not (g0 < 0.0 and g1 < 0.0 and not (0.0 < vertex < 1.0 and g0 + c2 * vertex > 0.0)):
+        # p' changes sign in (0, 1): the first sign change of p on the grid of eighths.
+        for k in range(1, 9):
+            hi = k / 8.0
+            p_hi = f0 + hi * (g0 + hi * (c2 + hi * c3))
+            if p_hi <= 0.0:
+                break
+            lo, p_lo = hi, p_hi
+        else:
+            return None
     # Newton on the cubic inside [lo, hi], bisection where a step leaves it.
     x = lo + (hi - lo) * p_lo / (p_lo - p_hi)
-    for _ in range(30):
+    for _ in range(40):
         p = f0 + x * (g0 + x * (c2 + x * c3))
         if p > 0.0:
             lo = x
@@ -560,12 +563,11 @@ def _cubic_root(f0: float, f1: float, g0: float, g1: float) -> float | None:
             hi = x
         slope = g0 + x * (2.0 * c2 + 3.0 * x * c3)
         step = p / slope if slope != 0.0 else math.inf
-        x_new = x - step
-        if not lo < x_new < hi:
-            x_new = 0.5 * (lo + hi)
-        elif abs(step) <= 1e-13:
-            return x_new
-        x = x_new
+        if abs(step) <= 1e-13:
+            return min(max(x - step, lo), hi)
+        x -= step
+        if not lo < x < hi:
+            x = 0.5 * (lo + hi)
     return x
 
 

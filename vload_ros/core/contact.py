@@ -271,6 +271,7 @@ class ContactModel:
             _check_tyre_columns(model)
         self.static = np.asarray(model.static_loads, dtype=float)
         self.k = np.asarray(model.tyre_k, dtype=float)
+        self._k_list = self.k.tolist()
         self.c = np.asarray(model.tyre_c, dtype=float)
         r = np.asarray(model.R, dtype=float)
         self.R = r
@@ -349,12 +350,13 @@ class ContactModel:
 
     def distances(self, mode: int, s: np.ndarray, u: np.ndarray) -> tuple[list, list]:
         """Signed distances d_w (m) to the switching surfaces, and the tyres that switch here."""
-        force, gap = self.forces(s, u)
+        g = (self.guard_map @ np.concatenate([s, u]) + self.guard_offset).tolist()
+        w = self.n_wheels
         d, switched = [], []
-        for j in range(self.n_wheels):
-            fk = float(force[j]) / self.k[j]
+        for j, k in enumerate(self._k_list):
+            fk = g[j] / k
             if (mode >> j) & 1:
-                dj = max(-float(gap[j]), -fk)
+                dj = max(-g[w + j], -fk)
                 if dj < 0.0:
                     switched.append(j)
             else:

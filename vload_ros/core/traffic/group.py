@@ -48,19 +48,20 @@ def _tyre_columns(w: int, cap: int) -> np.ndarray:
     return np.concatenate([np.arange(w), cap + np.arange(w)])
 
 
-def padded_step(model: VehicleModel, dt: float, n_cap: int, w_cap: int,
-                mode: int = 0) -> np.ndarray:
+def padded_step(model: VehicleModel, dt: float, n_cap: int, w_cap: int, mode: int = 0,
+                contact=None) -> np.ndarray:
     """
     Return the step matrix of ``model`` in contact ``mode`` in a group of ``n_cap``, ``w_cap``.
 
     P (2 n_cap, 2 n_cap + 4 w_cap + 1) acts on [S, U, U', 1]; mode 0 is the linear model's
-    ``DiscreteModel`` (no constant column), another mode its ``ContactMode.step_matrix``.
+    ``DiscreteModel`` (no constant column), another mode its ``ContactMode.step_matrix`` (of
+    ``contact``, the model's ``ContactModel``, if given: its modes may be built already).
     """
     n2, w = 2 * model.n_dof, model.n_wheels
     c2, cw = 2 * n_cap, w_cap
     tyre = _tyre_columns(w, cw)
     if mode:
-        p_src = contact_model(model).mode(mode).step_matrix(dt)
+        p_src = (contact or contact_model(model)).mode(mode).step_matrix(dt)
         const = [c2 + 4 * cw]
     else:
         p_src, const = discretize(model, dt).step_matrix, []
@@ -127,6 +128,8 @@ class GroupStepper:
             setattr(self, name, np.zeros((0, w), dtype=bool))
         self._steppers: dict[int, Stepper] = {}
         self._steps: dict[int, dict[int, np.ndarray]] = {}
+        # Row m: the airborne tyres of contact mode m (bit w set: tyre w in the air).
+        self._mode_air = (np.arange(1 << w)[:, None] >> np.arange(w)) & 1 == 1
         self.events = 0
         self.lift_off_events = 0
         #: Changes with every add and remove (consumers cache the tyre layout by it).
@@ -323,11 +326,12 @@ class GroupStepper:
         steps = self._steps[v.vid]
         p = steps.get(mode)
         if p is None:
-            p = steps[mode] = padded_step(v.model, self.dt, self.n_dof, self.n_wheels, mode)
+            p = steps[mode] = padded_step(v.model, self.dt, self.n_dof, self.n_wheels, mode,
+                                          self._stepper(i).contact_model)
         self._p[i] = p
         self._mode[i] = mode
-        self._air[i] = (mode >> np.arange(self.n_wheels)) & 1 == 1
-        self._live[i] = self.real[i] & ~self._air[i]
+        self._air[i] = air = self._mode_air[mode]
+        self._live[i] = self.real[i] & ~air
         self._air_rows = np.flatnonzero(self._mode)
 
     def _event_step(self, i: int, s_prev: np.ndarray) -> None:

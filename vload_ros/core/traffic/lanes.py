@@ -129,6 +129,8 @@ def road_lookup(road, chainages: list) -> list:
     """
     if not chainages:
         return []
+    if len(chainages) == 1:
+        return [road.elevation_slope(chainages[0])]
     z, slope = road.elevation_slope(np.concatenate([c.ravel() for c in chainages]))
     out, a = [], 0
     for c in chainages:

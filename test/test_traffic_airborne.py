@@ -81,3 +81,21 @@ def test_airborne_steps_in_the_group_equal_each_vehicles_stepper():
     assert lifted > 20 and sim.lift_off_events == lifted
     # The steps in the air are mostly taken in the group, not on the Steppers.
     assert airborne_steps > 4 * sim.group.events
+
+
+def test_run_takes_the_steps_of_step_bit_for_bit():
+    """``TrafficSim.run`` (shared road lookups) gives every step of ``step``, bit for bit."""
+    road = iso8608('D', length=90.0, dx=0.05, seed=5)
+    one, many = TrafficSim(_desc(), road, DT), TrafficSim(_desc(), road, DT)
+    batches = iter([1, 7, 10, 33, 2] * 200)
+    while one.step_count < 5600:
+        for _ in many.run(next(batches)):
+            one.step()
+            a, b = one.loads(), many.loads()
+            assert a.t == b.t
+            for x, y in ((one.entered, many.entered), (one.left, many.left)):
+                assert [v.vid for v in x] == [v.vid for v in y]
+            for name in ('vehicle', 'wheel', 'x', 'y', 'z', 'force', 'contact'):
+                assert np.array_equal(getattr(a, name), getattr(b, name)), name
+            assert np.array_equal(one.group.state, many.group.state)
+    assert one.left_total == many.left_total == 6 and one.lift_off_events == many.lift_off_events

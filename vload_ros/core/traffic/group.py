@@ -280,6 +280,28 @@ class GroupStepper:
         np.multiply(front + self._offsets, self._sign, out=self.x)
         return self.x.take(self.tyre_index)
 
+    def steps_to_exit(self) -> int:
+        """Return the steps that all vehicles still take before one is at its last step."""
+        return int((self._last - self._j).min()) if self.vehicles else 0
+
+    def chainages_ahead(self, k: int) -> np.ndarray:
+        """
+        Begin ``k`` steps: return the chainages (k, n) of the tyres on the road at each, m.
+
+        The numbers of ``chainages()`` at each of those steps; ``advance_ahead`` takes them in
+        order, with no vehicle added or removed in between.
+        """
+        j = self._j + np.arange(1.0, k + 1.0)[:, None, None]
+        front = self._start + self._speed * (j * self.dt)
+        self._x_ahead = np.multiply(front + self._offsets, self._sign)
+        return self._x_ahead.reshape(k, -1).take(self.tyre_index, axis=1)
+
+    def advance_ahead(self, m: int, z: np.ndarray, slope: np.ndarray) -> None:
+        """Take step ``m`` (0, 1, ...) of ``chainages_ahead``: the road's z and slope there."""
+        self._j += 1.0
+        self.x[...] = self._x_ahead[m]
+        self.advance(z, slope)
+
     def advance(self, z: np.ndarray, slope: np.ndarray) -> None:
         """Finish the step: elevation z (m) and slope (-) of the road at ``chainages()``."""
         cw, c2, zb, xu = self.n_wheels, 2 * self.n_dof, self._z, self._xu

@@ -118,6 +118,41 @@ class TrafficSim:
         self.step_count += 1
         self._admit()
 
+    def run(self, steps: int) -> Iterator[None]:
+        """
+        Advance ``steps`` steps, one per iteration; after each, the outputs are as after ``step``.
+
+        The numbers of ``step`` called ``steps`` times. Consecutive steps in which no vehicle
+        enters or leaves share one road lookup (lockstep takes several steps per clock message).
+        """
+        steps = int(steps)
+        while steps > 0:
+            k = self._steady_steps(steps)
+            if k <= 1:
+                self.step()
+                steps -= 1
+                yield
+                continue
+            group = self.group
+            z, slope = road_lookup(self.road, [group.chainages_ahead(k)])[0]
+            for m in range(k):
+                self.entered, self.left = [], []
+                group.advance_ahead(m, z[m], slope[m])
+                self.step_count += 1
+                self._admit()
+                steps -= 1
+                yield
+
+    def _steady_steps(self, steps: int) -> int:
+        """Return how many of the next ``steps`` steps keep the vehicles on the road as they are."""
+        if not self.group.size:
+            return 0
+        k = min(steps, self.group.steps_to_exit())
+        if self._next is not None:
+            # A vehicle entering after step m of them joins the steps after it.
+            k = min(k, self._next.entry_step - self.step_count)
+        return k
+
     def vehicles(self) -> list[VehicleInstance]:
         """Return the vehicles on the road, by id."""
         return list(self.group.vehicles)

@@ -144,7 +144,7 @@ class TrafficSim:
                 yield
 
     def _steady_steps(self, steps: int) -> int:
-        """Return how many of the next ``steps`` steps keep the vehicles on the road as they are."""
+        """Return how many of the next ``steps`` steps keep the vehicles on the road as is."""
         if not self.group.size:
             return 0
         k = min(steps, self.group.steps_to_exit())

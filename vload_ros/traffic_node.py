@@ -129,9 +129,11 @@ class TrafficNode(TickedNode):
         sim, dt_ns, costs = self._sim, self._scheduler.dt_ns, self._diagnostics.costs
         t_ns = self._scheduler.sim_time_ns - steps * dt_ns
         perf = time.perf_counter
+        # One iteration of TrafficSim.run per step (steps of one tick share a road lookup).
+        stepping = sim.run(steps)
         for _ in range(steps):
             t_a = perf()
-            sim.step()
+            next(stepping)
             costs.integration += perf() - t_a
             t_ns += dt_ns
             self._publish_step(t_ns)

@@ -38,11 +38,15 @@ Each tyre has a signed distance to its switching surface (m)::
     airborne:   d_w = max(-delta_w, -F_w / k_w)  (landing where d_w < 0)
 
 A step of the current mode (one cached exact discretization per mode and dt) is checked at its
-end. If a tyre switched, the switching instant is located inside the step by regula falsi with the
-Illinois modification (bisection when it stalls) on the sub-step length tau: each trial integrates
-the sub-step [t_a, t_a + tau] exactly (an exact discretization of that length computed on the fly,
-``discretize.hermite_propagate``, with the road input over the sub-step again the cubic Hermite
-through y, y' at its ends: the road is known at every chainage), until the bracket is shorter than
+end. If a tyre switched, the switching instant is located inside the step on the sub-step length
+tau: each trial integrates the sub-step [t_a, t_a + tau] exactly (``ContactMode.propagate``: the
+Taylor series of the exact step, in pieces of the same input for a long sub-step, with the road
+input over the sub-step again the cubic Hermite through y, y' at its ends: the road is known at
+every chainage). A trial sits at the root of the cubic Hermite of the tyre's distance d(t)
+between the nearest points on either side (d' from the mode's x''), moved by tol / 4 past it
+toward the side not reached last, so that once that estimate is good two trials close the
+bracket; regula falsi with the Illinois modification takes over where no estimate lies in the
+bracket, bisection where it stops shrinking. The search ends when the bracket is shorter than
 ``tol`` (default 1e-12 s). The rest of the step is then integrated in the new mode the same way,
 and the search repeats if another switch happens (at most ``max_events`` per step). A tyre
 that switches and switches back between two checks (a contact or a flight shorter than the
@@ -71,6 +75,22 @@ _INV_FACTORIAL = np.array([1.0 / math.factorial(k) for k in range(70)])
 _SERIES_COEF = np.array([[_INV_FACTORIAL[k], _INV_FACTORIAL[k + 1], _INV_FACTORIAL[k + 2],
                           2.0 * _INV_FACTORIAL[k + 3], 6.0 * _INV_FACTORIAL[k + 4]]
                          for k in range(61)])
+
+
+def _series_terms(rho: float) -> int:
+    """Terms of the series past the first for rho: the first k with rho^k / k! <= 1.4e-17."""
+    k_max, term = 0, 1.0
+    while term > 1.4e-17 and k_max < 60:
+        k_max += 1
+        term *= rho / k_max
+    return k_max
+
+
+#: Most terms of the series (past the first), reached at rho = _SERIES_NORM_LIMIT.
+_K_LIMIT = _series_terms(_SERIES_NORM_LIMIT)
+_K_RANGE = np.arange(_K_LIMIT + 1, dtype=float)
+#: Longest sub-step integrated in pieces (in series lengths); beyond it one expm.
+_MAX_PIECES = 4
 
 
 class ContactEvent(NamedTuple):
@@ -109,6 +129,9 @@ class ContactMode:
     b_t: np.ndarray            # B^T = [B_y^T; B_d^T] (2w x 2n)
     linear: VehicleModel | None = None   # mode 0: the model (its DiscreteModel is the step)
     _steps: dict = dataclasses.field(default_factory=dict)
+    powers: np.ndarray | None = None    # the stacked powers of the series (built on first use)
+    b_pair: np.ndarray | None = None    # [B_y^T, B_d^T] side by side (built on first use)
+    rates: tuple | None = None          # the guard rates of the event search (ContactModel)
 
     def step_matrix(self, dt: float) -> np.ndarray:
         """Exact step over ``dt`` (cached): s1 = S @ [s0, y0, y'0, y1, y'1, 1]."""
@@ -129,53 +152,89 @@ class ContactMode:
         """
         Exact state after a sub-step of length ``h`` (s) from ``s0``, input u0 -> u1 (Hermite).
 
-        Same result as ``hermite_propagate`` (the Taylor series of the normalized-time step summed
-        by Horner's rule in the scaled state), with the per-mode work done once.
+        Same result as ``hermite_propagate`` (the Taylor series of the normalized-time step in
+        the scaled state), with the per-mode work done once. A sub-step too long for one series
+        is integrated in equal pieces, each driven by its part of the same Hermite cubic (a
+        cubic is its own Hermite interpolant): the same input, integrated exactly.
         """
-        n2 = s0.shape[0]
-        if n2 == 0:
+        if s0.shape[0] == 0:
             return np.zeros(0)
         rho = h * self.a_norm
-        if not rho <= _SERIES_NORM_LIMIT:
+        if rho <= _SERIES_NORM_LIMIT:
+            return self._series(h, rho, s0, u0, u1)
+        if not rho <= _SERIES_NORM_LIMIT * _MAX_PIECES:
             phi, gamma, gamma_f = hermite_step(self.A, self.B, h, self.f)
             return phi @ s0 + gamma @ np.concatenate([u0, u1]) + gamma_f
+        pieces = math.ceil(rho / _SERIES_NORM_LIMIT)
         w = u0.shape[0] // 2
-        # Taylor coefficients c_0..c_3 of the Hermite cubic in sigma = tau / h, per tyre, and the
-        # forcing of sigma^j, g_j = h B_y c_j + B_d (j + 1) c_{j+1} (+ h f for j = 0), as one
-        # product [h c_j, (j + 1) c_{j+1}] @ [B_y^T; B_d^T].
-        coef = np.empty((4, 2 * w))
-        y0 = u0[:w]
-        hd0 = h * u0[w:]
-        hd1 = h * u1[w:]
+        # The cubic y(sigma) = y0 + h y'0 sigma + c2 sigma^2 + c3 sigma^3, sigma = tau / h.
+        y0, hd0, hd1 = u0[:w], h * u0[w:], h * u1[w:]
         dy = u1[:w] - y0
         c2 = 3.0 * dy - 2.0 * hd0 - hd1
         c3 = hd0 + hd1 - 2.0 * dy
-        coef[0, :w] = h * y0
-        coef[0, w:] = hd0
-        coef[1, :w] = h * hd0
-        coef[1, w:] = 2.0 * c2
-        coef[2, :w] = h * c2
-        coef[2, w:] = 3.0 * c3
-        coef[3, :w] = h * c3
-        coef[3, w:] = 0.0
+        hp = h / pieces
+        s, ua = s0, u0
+        for k in range(1, pieces + 1):
+            if k == pieces:
+                ub = u1
+            else:
+                sig = k / pieces
+                ub = np.concatenate([y0 + sig * (hd0 + sig * (c2 + sig * c3)),
+                                     (hd0 + sig * (2.0 * c2 + sig * 3.0 * c3)) / h])
+            s, ua = self._series(hp, hp * self.a_norm, s, ua, ub), ub
+        return s
+
+    def _series(self, h: float, rho: float, s0: np.ndarray, u0: np.ndarray,
+                u1: np.ndarray) -> np.ndarray:
+        """Sum the Taylor series of ``propagate`` (rho = h ||A_s|| within the series limit)."""
+        n2 = s0.shape[0]
+        w = u0.shape[0] // 2
+        # The forcing of sigma^j (sigma = tau / h), g_j = h B_y c_j + (j + 1) B_d c_{j+1} (+ h f
+        # for j = 0), from the Taylor coefficients of the Hermite cubic, c_0 = y0, c_1 = h y'0,
+        # c_2 = 3 dy - 2 h y'0 - h y'1, c_3 = h y'0 + h y'1 - 2 dy (dy = y1 - y0): linear in
+        # q = [y0, h y'0, dy, h y'1], g = W(h) @ [q_i B_y^T; q_i B_d^T]_i (i = 0..3).
+        weights_g = np.array([[h, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+                              [0.0, 0.0, h, -4.0, 0.0, 6.0, 0.0, -2.0],
+                              [0.0, 0.0, -2.0 * h, 3.0, 3.0 * h, -6.0, -h, 3.0],
+                              [0.0, 0.0, h, 0.0, -2.0 * h, 0.0, h, 0.0]])
+        q = np.empty((4, w))
+        q[0] = u0[:w]
+        np.multiply(u0[w:], h, out=q[1])
+        np.subtract(u1[:w], u0[:w], out=q[2])
+        np.multiply(u1[w:], h, out=q[3])
         vec = np.empty((5, n2))
         vec[0] = s0
-        np.matmul(coef, self.b_t, out=vec[1:])
+        np.matmul(weights_g, (q @ self._b_pair()).reshape(8, n2), out=vec[1:])
         vec[1] += h * self.f
         vec *= self.scale
-        sc = self.scale
-        k_max, term = 0, 1.0
-        while term > 1.4e-17 and k_max < 60:
-            k_max += 1
-            term *= rho / k_max
-        # s(h) = sum_k M^k a_k, a_k = s0 / k! + sum_j j! g_j / (k + j + 1)!, Horner's rule.
-        ak = _SERIES_COEF[:k_max + 1] @ vec
-        mt = self.a_scaled * h
-        r = ak[k_max]
-        for k in range(k_max - 1, -1, -1):
-            r = mt @ r
-            r += ak[k]
-        return r / sc
+        k_max = _series_terms(rho)
+        # s(h) = sum_k M^k a_k, a_k = s0 / k! + sum_j j! g_j / (k + j + 1)!, M = rho N with
+        # N = A_s / ||A_s||: sum_k N^k (rho^k a_k), one product with the stacked powers of N.
+        weights = _SERIES_COEF[:k_max + 1] * (rho ** _K_RANGE[:k_max + 1])[:, None]
+        ak = weights @ vec
+        r = ak.reshape(-1) @ self._powers()[:(k_max + 1) * n2]
+        return r / self.scale
+
+    def _b_pair(self) -> np.ndarray:
+        """Return [B_y^T, B_d^T] side by side (w x 4n): q_i times it is [q_i B_y^T, q_i B_d^T]."""
+        if self.b_pair is None:
+            w = self.b_t.shape[0] // 2
+            self.b_pair = np.ascontiguousarray(np.hstack([self.b_t[:w], self.b_t[w:]]))
+            self.b_pair.setflags(write=False)
+        return self.b_pair
+
+    def _powers(self) -> np.ndarray:
+        """Powers N^k of N = A_s / ||A_s||, k <= the series' longest, as rows (k, j), column i."""
+        if self.powers is None:
+            n2 = self.a_scaled.shape[0]
+            unit = self.a_scaled / self.a_norm if self.a_norm > 0.0 else self.a_scaled
+            stack = np.empty((_K_LIMIT + 1, n2, n2))
+            stack[0] = np.eye(n2)
+            for k in range(1, _K_LIMIT + 1):
+                stack[k] = unit @ stack[k - 1]
+            self.powers = np.ascontiguousarray(stack.transpose(0, 2, 1).reshape(-1, n2))
+            self.powers.setflags(write=False)
+        return self.powers
 
 
 @lru_cache(maxsize=64)
@@ -212,6 +271,7 @@ class ContactModel:
             _check_tyre_columns(model)
         self.static = np.asarray(model.static_loads, dtype=float)
         self.k = np.asarray(model.tyre_k, dtype=float)
+        self._k_list = self.k.tolist()
         self.c = np.asarray(model.tyre_c, dtype=float)
         r = np.asarray(model.R, dtype=float)
         self.R = r
@@ -290,12 +350,13 @@ class ContactModel:
 
     def distances(self, mode: int, s: np.ndarray, u: np.ndarray) -> tuple[list, list]:
         """Signed distances d_w (m) to the switching surfaces, and the tyres that switch here."""
-        force, gap = self.forces(s, u)
+        g = (self.guard_map @ np.concatenate([s, u]) + self.guard_offset).tolist()
+        w = self.n_wheels
         d, switched = [], []
-        for j in range(self.n_wheels):
-            fk = float(force[j]) / self.k[j]
+        for j, k in enumerate(self._k_list):
+            fk = g[j] / k
             if (mode >> j) & 1:
-                dj = max(-float(gap[j]), -fk)
+                dj = max(-g[w + j], -fk)
                 if dj < 0.0:
                     switched.append(j)
             else:
@@ -357,56 +418,167 @@ class ContactModel:
     def _locate(self, cm: ContactMode, mode: int, ta: float, sa, ua, da: list, tb: float,
                 db: list, sb, ub, switched: list, road_at, tol: float):
         """
-        Earliest switching instant in (ta, tb]: regula falsi / Illinois, bisection fallback.
+        Earliest switching instant in (ta, tb]: bracketed cubic estimates, closing steps.
 
-        Returns the right end b of the final bracket (where the tyres switched) with the
-        distances, state and input there and the tyres that switch at b.
+        Each trial is placed at the root of the cubic Hermite of the target tyre's guard
+        distance d(t) (d and d' at the two nearest points on either side of the root), moved
+        by tol / 4 past it toward the side not tried last, so that two trials close the
+        bracket once the estimate is that good. Regula falsi (Illinois) takes over where an
+        estimate leaves the bracket, bisection where the bracket stops shrinking. Returns the
+        right end b of the final bracket (where the tyres switched) with the distances, state
+        and input there and the tyres that switch at b.
         """
-        a, fa_vec = ta, da
-        b, fb_vec = tb, db
-
-        def earliest(cands, fl, fr, left, right):
-            best, best_t = cands[0], math.inf
-            for j in cands:
-                den = fl[j] - fr[j]
-                est = left + (right - left) * (fl[j] / den if den > 0.0 else 0.5)
-                if est < best_t:
-                    best, best_t = j, est
-            return best
-
-        target = earliest(switched, fa_vec, fb_vec, a, b)
-        fa, fb = fa_vec[target], fb_vec[target]
-        side = 0
-        width_prev = [math.inf, math.inf]
+        h = tb - ta
+        left = _Point(ta, sa, ua, da, (ua, ub, h, False))
+        right = _Point(tb, sb, ub, db, (ua, ub, h, True))
+        target = _earliest(switched, da, db, ta, tb)
+        last_side, widths = 0, [math.inf, math.inf, math.inf]
         for _ in range(200):
-            width = b - a
+            width = right.t - left.t
             if width <= tol:
                 break
-            if width > 0.5 * width_prev[0]:
-                tau = 0.5 * (a + b)            # Illinois stalled over two iterations: bisect
-            else:
-                den = fa - fb
-                tau = a + width * (fa / den) if den > 0.0 else 0.5 * (a + b)
-            width_prev = [width_prev[1], width]
+            tau = self._estimate(cm, mode, target, left, right, last_side, widths, width, tol)
+            widths = widths[1:] + [width]
             margin = 0.25 * tol
-            tau = min(max(tau, a + margin), b - margin)
+            tau = min(max(tau, left.t + margin), right.t - margin)
             u_t = road_at(tau)
             s_t = cm.propagate(tau - ta, sa, ua, u_t)
             d_t, sw_t = self.distances(mode, s_t, u_t)
+            trial = _Point(tau, s_t, u_t, d_t, (ua, u_t, tau - ta, True))
             if sw_t:
                 if target not in sw_t:
-                    target = earliest(sw_t, fa_vec, d_t, a, tau)
-                    fa = fa_vec[target]
-                    side = 0
-                b, fb_vec, sb, ub, switched = tau, d_t, s_t, u_t, sw_t
-                fb = d_t[target]
-                if side == 1:
-                    fa *= 0.5
-                side = 1
+                    target = _earliest(sw_t, left.d, d_t, left.t, tau)
+                right, switched = trial, sw_t
+                last_side = 1
             else:
-                a, fa_vec = tau, d_t
-                fa = d_t[target]
-                if side == -1:
-                    fb *= 0.5
-                side = -1
-        return b, fb_vec, sb, ub, switched
+                left = trial
+                last_side = -1
+        return right.t, right.d, right.s, right.u, switched
+
+    def _estimate(self, cm, mode, target, left, right, last_side, widths, width, tol):
+        """Next trial time: the cubic's root pushed by tol / 4, else Illinois or bisection."""
+        if width > 0.5 * widths[0]:
+            return 0.5 * (left.t + right.t)        # not shrinking over three trials: bisect
+        fl, fr = left.d[target], right.d[target]
+        tau = _cubic_root(fl, fr, self._slope(cm, mode, target, left) * width,
+                          self._slope(cm, mode, target, right) * width)
+        if tau is not None:
+            # Past the estimate, toward the side the last trial did not reach.
+            return left.t + tau * width - 0.25 * tol * last_side
+        # Illinois: halve the weight of the end that stays.
+        if last_side == 1:
+            left.weight *= 0.5
+        elif last_side == -1:
+            right.weight *= 0.5
+        fl, fr = fl * left.weight, fr * right.weight
+        den = fl - fr
+        return left.t + width * (fl / den) if den > 0.0 else 0.5 * (left.t + right.t)
+
+    def _slope(self, cm: ContactMode, mode: int, j: int, point) -> float:
+        """Rate d'(t) (m/s) of tyre j's guard distance at ``point`` (its x'' in ``mode``)."""
+        slope = point.slopes.get(j)
+        if slope is not None:
+            return slope
+        w = self.n_wheels
+        rate_map, rate_offset = self._rates(cm)
+        rates = rate_map @ np.concatenate([point.s, point.u])
+        gap_rate = float(rates[w + j])
+        force_rate = float(rates[j]) + rate_offset[j] + self.c[j] * point.curvature(j)
+        slope = force_rate / self.k[j]
+        if (mode >> j) & 1:
+            force, gap = self.forces(point.s, point.u)
+            if -float(gap[j]) >= -float(force[j]) / self.k[j]:
+                slope = -gap_rate
+            else:
+                slope = -slope
+        point.slopes[j] = slope
+        return slope
+
+    def _rates(self, cm: ContactMode) -> tuple:
+        """
+        Return (map, offset) of the guard rates of ``cm``: [F', delta'] = map @ [s, u] + offset.
+
+        F'_w = k_w (y'_w - R_w x') + c_w (y''_w - R_w x'') without its c_w y''_w (the road's
+        curvature, not in [s, u]); delta'_w = y'_w - R_w x'; x'' = accel @ [s, u] + accel_f.
+        """
+        if cm.rates is None:
+            n, w = self.n_dof, self.n_wheels
+            r = self.R
+            gap = np.hstack([np.zeros((w, n)), -r, np.zeros((w, w)), np.eye(w)])
+            force = self.k[:, None] * gap - self.c[:, None] * (r @ cm.accel)
+            offset = [float(v) for v in -self.c * (r @ cm.accel_f)]
+            cm.rates = (np.ascontiguousarray(np.vstack([force, gap])), offset)
+        return cm.rates
+
+
+class _Point:
+    """One instant of the event search: time, state, input, distances, its input segment."""
+
+    __slots__ = ('t', 's', 'u', 'd', 'segment', 'weight', 'slopes')
+
+    def __init__(self, t, s, u, d, segment) -> None:
+        self.t, self.s, self.u, self.d, self.segment = t, s, u, d, segment
+        self.weight, self.slopes = 1.0, {}
+
+    def curvature(self, j: int) -> float:
+        """Return y''_j (m/s^2) of the Hermite cubic of the point's segment, at the point."""
+        u0, u1, h, end = self.segment
+        if not h > 0.0:
+            return 0.0
+        w = u0.shape[0] // 2
+        dy = float(u1[j] - u0[j])
+        yd0, yd1 = float(u0[w + j]), float(u1[w + j])
+        c2 = 3.0 * dy - h * (2.0 * yd0 + yd1)
+        c3 = h * (yd0 + yd1) - 2.0 * dy
+        return (2.0 * c2 + 6.0 * c3 if end else 2.0 * c2) / (h * h)
+
+
+def _cubic_root(f0: float, f1: float, g0: float, g1: float) -> float | None:
+    """
+    First root in (0, 1) of the cubic Hermite p with p(0) = f0 > 0 >= p(1) = f1, p' = g0, g1.
+
+    None where the data are not finite or p has no sign change on the grid of eighths.
+    """
+    c2 = 3.0 * (f1 - f0) - 2.0 * g0 - g1
+    c3 = 2.0 * (f0 - f1) + g0 + g1
+    if not (math.isfinite(c2) and math.isfinite(c3) and f0 > 0.0 >= f1):
+        return None
+    lo, p_lo, hi, p_hi = 0.0, f0, 1.0, f1
+    vertex = -c2 / (3.0 * c3) if c3 != 0.0 else -1.0
+    if not (g0 < 0.0 and g1 < 0.0 and not (0.0 < vertex < 1.0 and g0 + c2 * vertex > 0.0)):
+        # p' changes sign in (0, 1): the first sign change of p on the grid of eighths.
+        for k in range(1, 9):
+            hi = k / 8.0
+            p_hi = f0 + hi * (g0 + hi * (c2 + hi * c3))
+            if p_hi <= 0.0:
+                break
+            lo, p_lo = hi, p_hi
+        else:
+            return None
+    # Newton on the cubic inside [lo, hi], bisection where a step leaves it.
+    x = lo + (hi - lo) * p_lo / (p_lo - p_hi)
+    for _ in range(40):
+        p = f0 + x * (g0 + x * (c2 + x * c3))
+        if p > 0.0:
+            lo = x
+        else:
+            hi = x
+        slope = g0 + x * (2.0 * c2 + 3.0 * x * c3)
+        step = p / slope if slope != 0.0 else math.inf
+        if abs(step) <= 1e-13:
+            return min(max(x - step, lo), hi)
+        x -= step
+        if not lo < x < hi:
+            x = 0.5 * (lo + hi)
+    return x
+
+
+def _earliest(cands: list, fl: list, fr: list, left: float, right: float) -> int:
+    """Return the tyre of ``cands`` whose linear estimate of its switch comes first."""
+    best, best_t = cands[0], math.inf
+    for j in cands:
+        den = fl[j] - fr[j]
+        est = left + (right - left) * (fl[j] / den if den > 0.0 else 0.5)
+        if est < best_t:
+            best, best_t = j, est
+    return best

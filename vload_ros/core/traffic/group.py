@@ -2,37 +2,45 @@
 The group stepper: vehicles of any model structure advanced together, one step at a time.
 
 Every vehicle of the group sits in one stack of arrays, padded with zeros to the group's
-capacity (``n_dof`` DOFs, ``n_wheels`` tyres): states ``S`` (N, 2n), road inputs ``U`` (N, 2w)
-= [y, y'] per tyre, each vehicle's own step matrix ``P_i = [Phi_i, Gamma_i]``
-(``DiscreteModel.step_matrix``: parameter scatter makes them differ) and its tyre force map
-``F_i`` (``OutputMap.force``), embedded in the padded layout. A step is::
+capacity (``n_dof`` DOFs, ``n_wheels`` tyres): the step inputs ``Z`` (N, 2n + 4w + 1) =
+[S, U, U', 1] (state, road input [y, y'] per tyre now and at the next step, the constant 1),
+each vehicle's step matrix ``P_i = [Phi_m, Gamma_m, gamma_f,m]`` of its current contact mode m
+(``ContactMode.step_matrix``: the linear model's ``DiscreteModel`` in mode 0; parameter scatter
+makes them differ) and its guard map ``[F_i; D_i]`` (``ContactModel.guard_map``: the tyre
+forces F_w and the spring compressions delta_w), embedded in the padded layout. A step is::
 
-    U'  = road input at every tyre at the next step              (one road lookup, all tyres)
-    S'  = P @ [S, U, U']                                          (one batched product)
-    Fd' = F @ [S', U']                                            (one batched product)
+    U'     = road input at the tyres at the next step            (one road lookup, all tyres)
+    S'     = P @ [S, U, U', 1]                                    (one batched product)
+    F      = F @ [S', U'] + S_w                                   (one batched product)
+    delta  = D @ [S', U'] + S_w / k_w                             (the vehicles in the air)
 
 the numbers the single vehicle's Stepper computes, as stacks: the padded rows and columns are
 zero, so a vehicle's own entries are sums of its own products (their order of summation may
 differ from the Stepper's: agreement to rounding, ~1e-16 relative). Padded tyres (``real``
-False) stand at the front tyre's chainage, carry no force and are never in contact.
+False) stand at the front tyre's chainage, have no road input (the road is looked up at the
+tyres on the road only), carry no force and are never in contact.
 
-Lift-off stays exact: a vehicle with a tyre in the air, or whose tyre force ``static + Fd'``
-would not be positive at the step's end, takes that step on its own Stepper
-(``Stepper.set_state`` then ``Stepper.step``: the exact event location of ``contact.py``), and
-the group takes its state and mode back.
+Lift-off stays exact. A vehicle in the air (mode m != 0) steps in the group with mode m's exact
+step as long as no tyre crosses its guard in the step; the guards are checked at the step's end
+as ``ContactModel.distances`` checks them (on the road: lift-off where F_w <= 0; in the air:
+landing where delta_w > 0 and F_w > 0). A vehicle whose guard is crossed takes that step on
+its own Stepper from the step's start (``Stepper.set_state`` then ``Stepper.step``: the exact
+event location of ``contact.py``), and the group takes its state and mode back (and the step
+matrix of its new mode).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from .fleet import tyre_y, VehicleInstance
-from .lanes import road_input, road_inputs
+from .lanes import road_inputs
+from ..contact import contact_model
 from ..discretize import discretize
 from ..models import start_state, VehicleModel
-from ..stepper import OutputMap, Stepper
+from ..stepper import Stepper
 
-_PER_VEHICLE = ('_s', '_u', '_p', '_f', '_static', '_offsets', '_start', '_speed', '_sign',
-                '_j', '_last', 'ids', '_mode', 'real', 'force', 'x', 'y', 'contact')
+_PER_VEHICLE = ('_z', '_p', '_f', '_gap', '_goff', '_offsets', '_start', '_speed', '_sign', '_j',
+                '_last', 'ids', '_mode', '_air', 'real', 'force', 'x', 'y', 'contact')
 
 
 def _tyre_columns(w: int, cap: int) -> np.ndarray:
@@ -40,24 +48,46 @@ def _tyre_columns(w: int, cap: int) -> np.ndarray:
     return np.concatenate([np.arange(w), cap + np.arange(w)])
 
 
-def padded_matrices(model: VehicleModel, dt: float, n_cap: int, w_cap: int):
+def padded_step(model: VehicleModel, dt: float, n_cap: int, w_cap: int, mode: int = 0,
+                contact=None) -> np.ndarray:
     """
-    Return (P, F) of ``model`` embedded in a group of capacity ``n_cap`` DOFs, ``w_cap`` tyres.
+    Return the step matrix of ``model`` in contact ``mode`` in a group of ``n_cap``, ``w_cap``.
 
-    P (2 n_cap, 2 n_cap + 4 w_cap) acts on [S, U, U'], F (w_cap, 2 n_cap + 2 w_cap) on
-    [S', U']; the entries of padded states and tyres are 0.
+    P (2 n_cap, 2 n_cap + 4 w_cap + 1) acts on [S, U, U', 1]; mode 0 is the linear model's
+    ``DiscreteModel`` (no constant column), another mode its ``ContactMode.step_matrix`` (of
+    ``contact``, the model's ``ContactModel``, if given: its modes may be built already).
     """
     n2, w = 2 * model.n_dof, model.n_wheels
     c2, cw = 2 * n_cap, w_cap
     tyre = _tyre_columns(w, cw)
-    p_src = discretize(model, dt).step_matrix
-    p_cols = np.concatenate([np.arange(n2), c2 + tyre, c2 + 2 * cw + tyre])
-    p = np.zeros((c2, c2 + 4 * cw))
-    p[np.ix_(np.arange(n2), p_cols)] = p_src
-    f_src = OutputMap(model).force
-    f = np.zeros((cw, c2 + 2 * cw))
-    f[np.ix_(np.arange(w), np.concatenate([np.arange(n2), c2 + tyre]))] = f_src
-    return p, f
+    if mode:
+        p_src = (contact or contact_model(model)).mode(mode).step_matrix(dt)
+        const = [c2 + 4 * cw]
+    else:
+        p_src, const = discretize(model, dt).step_matrix, []
+    p_cols = np.concatenate([np.arange(n2), c2 + tyre, c2 + 2 * cw + tyre, const])
+    p = np.zeros((c2, c2 + 4 * cw + 1))
+    p[np.ix_(np.arange(n2), p_cols.astype(np.int64))] = p_src
+    return p
+
+
+def padded_guards(model: VehicleModel, n_cap: int, w_cap: int) -> tuple:
+    """
+    Return (G, offset) of ``model``'s guards in a group of capacity ``n_cap``, ``w_cap``.
+
+    [F, delta] = G @ [S', U'] + offset: G (2 w_cap, 2 n_cap + 2 w_cap) is
+    ``ContactModel.guard_map`` embedded, offset (2 w_cap,) its ``guard_offset`` (the static
+    shares and deflections); padded entries are 0.
+    """
+    cm = contact_model(model)
+    n2, w = 2 * model.n_dof, model.n_wheels
+    c2, cw = 2 * n_cap, w_cap
+    rows = np.concatenate([np.arange(w), cw + np.arange(w)])
+    g = np.zeros((2 * cw, c2 + 2 * cw))
+    g[np.ix_(rows, np.concatenate([np.arange(n2), c2 + _tyre_columns(w, cw)]))] = cm.guard_map
+    offset = np.zeros(2 * cw)
+    offset[rows] = cm.guard_offset
+    return g, offset
 
 
 class GroupStepper:
@@ -69,10 +99,11 @@ class GroupStepper:
     of the current step are ``ids`` (N,), and per tyre slot (N, w), padded: ``real`` (True for
     a tyre of the vehicle), ``force`` (N, compression positive, 0 in the air and padded),
     ``contact``, ``x`` (road chainage, m), ``z`` (road elevation, m), ``y`` (lateral position,
-    m); ``state`` (N, 2n, padded with 0) and ``local_step`` (N,). They are the group's own
+    m); ``state`` (N, 2n, padded with 0) and ``local_step`` (N,); ``tyre_index`` the flat
+    positions of the tyres on the road in those (N, w) arrays. They are the group's own
     arrays: read them, do not modify them. ``lift_off_events`` counts the lift-offs of every
-    vehicle so far (also of those removed), as their Steppers locate them. Vehicles stay in the
-    order they were added.
+    vehicle so far (also of those removed), as their Steppers locate them; ``events`` the
+    vehicle steps taken on a Stepper. Vehicles stay in the order they were added.
     """
 
     def __init__(self, n_dof: int, n_wheels: int, road, dt: float,
@@ -80,26 +111,51 @@ class GroupStepper:
         self.n_dof, self.n_wheels, self.road = int(n_dof), int(n_wheels), road
         self.dt = float(dt)
         self.unilateral = bool(unilateral)
-        n2, w = 2 * self.n_dof, self.n_wheels
+        c2, w = 2 * self.n_dof, self.n_wheels
         self.vehicles: list[VehicleInstance] = []
-        self._s = np.zeros((0, n2))
-        self._u = np.zeros((0, 2 * w))
-        self._p = np.zeros((0, n2, n2 + 4 * w))
-        self._f = np.zeros((0, w, n2 + 2 * w))
-        for name, cols in (('_static', w), ('_offsets', w), ('force', w), ('x', w),
-                           ('y', w)):
-            setattr(self, name, np.zeros((0, cols)))
+        self._z = np.zeros((0, c2 + 4 * w + 1))
+        self._p = np.zeros((0, c2, c2 + 4 * w + 1))
+        self._f = np.zeros((0, w, c2 + 2 * w))
+        self._gap = np.zeros((0, w, c2 + 2 * w))
+        self._goff = np.zeros((0, 2 * w))
+        for name in ('_offsets', 'force', 'x', 'y'):
+            setattr(self, name, np.zeros((0, w)))
         for name in ('_start', '_speed', '_sign', '_j', '_last'):
             setattr(self, name, np.zeros((0, 1)))
         self.ids = np.zeros(0, dtype=np.int64)
         self._mode = np.zeros(0, dtype=np.int64)
-        self.contact = np.zeros((0, w), dtype=bool)
-        self.real = np.zeros((0, w), dtype=bool)
+        for name in ('_air', 'contact', 'real'):
+            setattr(self, name, np.zeros((0, w), dtype=bool))
         self._steppers: dict[int, Stepper] = {}
+        self._steps: dict[int, dict[int, np.ndarray]] = {}
+        # Row m: the airborne tyres of contact mode m (bit w set: tyre w in the air).
+        self._mode_air = (np.arange(1 << w)[:, None] >> np.arange(w)) & 1 == 1
         self.events = 0
         self.lift_off_events = 0
         #: Changes with every add and remove (consumers cache the tyre layout by it).
         self.version = 0
+        self._views()
+
+    def _views(self) -> None:
+        """After a change of members: name the parts of ``_z``, index the vehicles' tyres."""
+        c2, w = 2 * self.n_dof, self.n_wheels
+        k = c2 + 4 * w + 1
+        self._s = self._z[:, :c2]
+        self._u = self._z[:, c2:c2 + 2 * w]
+        self._u_next = self._z[:, c2 + 2 * w:c2 + 4 * w]
+        # [S', U'] of a step; then the next [S, U] (one copy).
+        self._xu = np.empty((len(self._z), c2 + 2 * w))
+        self._total = np.empty((len(self._z), w))
+        rows, cols = np.nonzero(self.real)
+        #: Flat positions of the tyres on the road in the (N, w) outputs, in vehicle order.
+        self.tyre_index = rows * w + cols
+        # Flat positions of their y (now) and y, y' (next step) in _z.
+        self._y_index = rows * k + c2 + cols
+        self._next_y = self._y_index + 2 * w
+        self._next_yd = self._y_index + 3 * w
+        self._vs = (self._speed * self._sign)[rows, 0]
+        self._live = self.real & ~self._air
+        self._air_rows = np.flatnonzero(self._mode)
 
     # -- outputs -----------------------------------------------------------------------------
     @property
@@ -114,8 +170,12 @@ class GroupStepper:
 
     @property
     def z(self) -> np.ndarray:
-        """Road elevation under each tyre, m (the road input y the model is driven by)."""
+        """Road elevation under each tyre slot, m (the road input y; 0 at padded slots)."""
         return self._u[:, :self.n_wheels]
+
+    def tyre_z(self) -> np.ndarray:
+        """Road elevation under the tyres on the road (``tyre_index`` order), m: a new array."""
+        return self._z.take(self._y_index)
 
     @property
     def state(self) -> np.ndarray:
@@ -149,36 +209,42 @@ class GroupStepper:
         if not self.fits(m):
             raise ValueError(f'vehicle {vehicle.vid}: {m.n_dof} DOF / {m.n_wheels} tyres do not '
                              f'fit a group of {self.n_dof} / {self.n_wheels}')
-        w, cw, n2 = m.n_wheels, self.n_wheels, 2 * m.n_dof
-        p, f = padded_matrices(m, self.dt, self.n_dof, cw)
+        w, cw, n2, c2 = m.n_wheels, self.n_wheels, 2 * m.n_dof, 2 * self.n_dof
+        g, goff = padded_guards(m, self.n_dof, cw)
         row = {'_start': np.array([[vehicle.start]]), '_speed': np.array([[vehicle.speed]]),
                '_sign': np.array([[float(vehicle.direction)]]), '_j': np.zeros((1, 1)),
                '_last': np.array([[float(vehicle.last_step)]]),
                'ids': np.array([vehicle.vid], dtype=np.int64),
-               '_mode': np.zeros(1, np.int64), '_p': p[None], '_f': f[None]}
-        for name, values in (('_static', m.static_loads), ('_offsets', m.wheel_offsets),
-                             ('y', tyre_y(vehicle))):
+               '_mode': np.zeros(1, np.int64), '_air': np.zeros((1, cw), bool),
+               '_p': padded_step(m, self.dt, self.n_dof, cw)[None], '_f': g[None, :cw],
+               '_gap': g[None, cw:],
+               '_goff': goff[None]}
+        for name, values in (('_offsets', m.wheel_offsets), ('y', tyre_y(vehicle))):
             row[name] = np.zeros((1, cw))
             row[name][0, :w] = values
         row['real'] = np.arange(cw)[None] < w
-        u = np.zeros((1, 2 * cw))
+        zrow = np.zeros((1, c2 + 4 * cw + 1))
+        zrow[0, -1] = 1.0
+        u = zrow[:, c2:c2 + 2 * cw]
         travel = row['_start'] + row['_offsets']
         row['x'] = road_inputs(self.road, travel, row['_sign'], row['_speed'], u)
-        row['_u'] = u
-        row['_s'] = np.zeros((1, 2 * self.n_dof))
-        row['_s'][0, :n2] = start_state(m, 'quasi_static', u[0, _tyre_columns(w, cw)])
-        total = row['_static'] + np.matmul(f, np.concatenate([row['_s'], u], axis=1)[0])
+        u[:, w:cw] = u[:, cw + w:] = 0.0      # padded tyres: no road input
+        zrow[0, :n2] = start_state(m, 'quasi_static', u[0, _tyre_columns(w, cw)])
+        total = goff[:cw] + g[:cw] @ np.concatenate([zrow[0, :c2], u[0]])
         row['contact'] = (total > 0.0) & row['real']
-        row['force'] = np.maximum(total, 0.0)
+        row['force'] = np.maximum(total, 0.0)[None]
+        row['_z'] = zrow
         for name in _PER_VEHICLE:
             setattr(self, name, np.concatenate([getattr(self, name), row[name]]))
+        self._views()
         self.vehicles.append(vehicle)
+        self._steps[vehicle.vid] = {0: row['_p'][0]}
         self.version += 1
         if self.unilateral and not row['contact'][0, :w].all():
             # A tyre the start already unloads: the Stepper's own rule decides its mode.
             i = len(self.vehicles) - 1
             stepper = self._stepper(i)
-            self._mode[i] = stepper.mode
+            self._set_mode(i, stepper.mode)
             self._read_back(i, stepper)
 
     def remove(self, keep: np.ndarray) -> list[VehicleInstance]:
@@ -186,8 +252,10 @@ class GroupStepper:
         gone = [v for v, k in zip(self.vehicles, keep) if not k]
         for v in gone:
             self._steppers.pop(v.vid, None)
+            self._steps.pop(v.vid, None)
         for name in _PER_VEHICLE:
             setattr(self, name, getattr(self, name)[keep])
+        self._views()
         self.vehicles = [v for v, k in zip(self.vehicles, keep) if k]
         self.version += 1
         return gone
@@ -200,34 +268,68 @@ class GroupStepper:
 
     def chainages(self) -> np.ndarray:
         """
-        Begin a step: return the road chainage (N, w) of every tyre slot at the next step, m.
+        Begin a step: return the road chainage of every tyre on the road at the next step, m.
 
-        ``advance`` with the road's elevation and slope there finishes the step (``step``
-        does both; ``TrafficSim`` looks the road up once for everything in between).
+        The tyres in vehicle order (``tyre_index``); ``x`` holds every tyre slot. ``advance``
+        with the road's elevation and slope there finishes the step (``step`` does both;
+        ``TrafficSim`` looks the road up once for everything in between).
         """
         self._j += 1.0
         # Travel chainages as the Stepper computes them: start + v (j dt), + offset per tyre.
         front = self._start + self._speed * (self._j * self.dt)
-        self.x = np.multiply(front + self._offsets, self._sign)
-        return self.x
+        np.multiply(front + self._offsets, self._sign, out=self.x)
+        return self.x.take(self.tyre_index)
+
+    def steps_to_exit(self) -> int:
+        """Return the steps that all vehicles still take before one is at its last step."""
+        return int((self._last - self._j).min()) if self.vehicles else 0
+
+    def chainages_ahead(self, k: int) -> np.ndarray:
+        """
+        Begin ``k`` steps: return the chainages (k, n) of the tyres on the road at each, m.
+
+        The numbers of ``chainages()`` at each of those steps; ``advance_ahead`` takes them in
+        order, with no vehicle added or removed in between.
+        """
+        j = self._j + np.arange(1.0, k + 1.0)[:, None, None]
+        front = self._start + self._speed * (j * self.dt)
+        self._x_ahead = np.multiply(front + self._offsets, self._sign)
+        return self._x_ahead.reshape(k, -1).take(self.tyre_index, axis=1)
+
+    def advance_ahead(self, m: int, z: np.ndarray, slope: np.ndarray) -> None:
+        """Take step ``m`` (0, 1, ...) of ``chainages_ahead``: the road's z and slope there."""
+        self._j += 1.0
+        self.x[...] = self._x_ahead[m]
+        self.advance(z, slope)
 
     def advance(self, z: np.ndarray, slope: np.ndarray) -> None:
         """Finish the step: elevation z (m) and slope (-) of the road at ``chainages()``."""
-        u_next = np.empty_like(self._u)
-        road_input(z, slope, self._sign, self._speed, u_next)
-        s_next = np.matmul(self._p, np.concatenate([self._s, self._u, u_next],
-                                                   axis=1)[..., None])[..., 0]
-        xu = np.concatenate([s_next, u_next], axis=1)
-        total = self._static + np.matmul(self._f, xu[..., None])[..., 0]
+        cw, c2, zb, xu = self.n_wheels, 2 * self.n_dof, self._z, self._xu
+        # The road input [y, y'] of the tyres; y' = v dz_m/ds = (v sign) z'(sign s), exactly.
+        zb.put(self._next_y, z)
+        zb.put(self._next_yd, slope * self._vs)
+        np.matmul(self._p, zb[..., None], out=xu[:, :c2, None])
+        xu[:, c2:] = self._u_next
+        total = np.matmul(self._f, xu[..., None], out=self._total[..., None])[..., 0]
+        total += self._goff[:, :cw]
         positive = total > 0.0
-        linear = self._mode == 0
+        self.contact = positive & self._live
+        self.force = np.where(self.contact, total, 0.0)
         if self.unilateral:
-            linear &= (positive | ~self.real).all(axis=1)
-        self.contact = positive & self.real
-        self.force = np.maximum(total, 0.0)
-        s_prev, self._s, self._u = self._s, s_next, u_next
-        for i in np.flatnonzero(~linear):
-            self._event_step(int(i), s_prev[i])
+            # The guards of ContactModel.distances: on the road F_w <= 0 (a live tyre not in
+            # contact); in the air delta_w > 0 and F_w > 0 (only vehicles in the air).
+            crossed = (self._live ^ self.contact).any(axis=1)
+            air = self._air_rows
+            if air.size:
+                gap = np.matmul(self._gap[air], xu[air, :, None])[..., 0] + self._goff[air, cw:]
+                crossed[air] |= (self._air[air] & positive[air] & (gap > 0.0)).any(axis=1)
+            rows = np.flatnonzero(crossed)
+        else:
+            rows = np.zeros(0, np.int64)
+        s_prev = self._s[rows]
+        zb[:, :c2 + 2 * cw] = xu
+        for k, i in enumerate(rows):
+            self._event_step(int(i), s_prev[k])
 
     def _stepper(self, i: int) -> Stepper:
         v = self.vehicles[i]
@@ -237,6 +339,22 @@ class GroupStepper:
                               unilateral=self.unilateral, initial_state='quasi_static')
             self._steppers[v.vid] = stepper
         return stepper
+
+    def _set_mode(self, i: int, mode: int) -> None:
+        """Put vehicle ``i`` in contact ``mode``: its step matrix and airborne tyres."""
+        if mode == self._mode[i]:
+            return
+        v = self.vehicles[i]
+        steps = self._steps[v.vid]
+        p = steps.get(mode)
+        if p is None:
+            p = steps[mode] = padded_step(v.model, self.dt, self.n_dof, self.n_wheels, mode,
+                                          self._stepper(i).contact_model)
+        self._p[i] = p
+        self._mode[i] = mode
+        self._air[i] = air = self._mode_air[mode]
+        self._live[i] = self.real[i] & ~air
+        self._air_rows = np.flatnonzero(self._mode)
 
     def _event_step(self, i: int, s_prev: np.ndarray) -> None:
         """Step ``i`` from ``s_prev`` on its own Stepper (exact contact events)."""
@@ -248,7 +366,7 @@ class GroupStepper:
         self.events += 1
         self.lift_off_events += int(stepper.lift_offs.sum()) - before
         self._s[i, :n2] = stepper.state
-        self._mode[i] = stepper.mode
+        self._set_mode(i, stepper.mode)
         self._read_back(i, stepper)
 
     def _read_back(self, i: int, stepper: Stepper) -> None:

@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from .fleet import tyre_y, VehicleInstance
-from .lanes import road_inputs
+from .lanes import input_rate, road_inputs
 from ..contact import contact_model
 from ..discretize import discretize
 from ..models import start_state, VehicleModel
@@ -307,7 +307,7 @@ class GroupStepper:
         cw, c2, zb, xu = self.n_wheels, 2 * self.n_dof, self._z, self._xu
         # The road input [y, y'] of the tyres; y' = v dz_m/ds = (v sign) z'(sign s), exactly.
         zb.put(self._next_y, z)
-        zb.put(self._next_yd, slope * self._vs)
+        zb.put(self._next_yd, input_rate(slope, self._vs))
         np.matmul(self._p, zb[..., None], out=xu[:, :c2, None])
         xu[:, c2:] = self._u_next
         total = np.matmul(self._f, xu[..., None], out=self._total[..., None])[..., 0]

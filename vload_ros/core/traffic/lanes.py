@@ -116,7 +116,17 @@ def road_input(z: np.ndarray, slope: np.ndarray, sign: np.ndarray, speed: np.nda
     """
     w = z.shape[1]
     out[:, :w] = z
-    np.multiply(slope, speed * sign, out=out[:, w:])
+    input_rate(slope, speed * sign, out[:, w:])
+
+
+def input_rate(slope: np.ndarray, velocity: np.ndarray, out: np.ndarray | None = None):
+    """
+    Return the road input rate y' (m/s) of tyres at road ``slope`` (-), ``velocity`` v sign.
+
+    ``y' = v dz_m/ds = (v sign) z'(sign s)``: the road's slope at the road chainage times the
+    signed speed (m/s) of the vehicle along the road's chainage.
+    """
+    return np.multiply(slope, velocity, out=out)
 
 
 def road_lookup(road, chainages: list) -> list:

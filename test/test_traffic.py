@@ -36,16 +36,25 @@ def _desc(rate=0.8, seed=3, scatter=True, extra_classes=()):
 
 
 def _stepper_run(v, samples):
+    """
+    Run vehicle ``v`` alone on its Stepper for ``samples`` steps (the reference of the group).
+
+    Returns a dict of arrays per step and tyre: ``force``, ``contact``, ``state`` (per step),
+    ``x`` (road chainage), and the Stepper's ``lift_offs`` and ``landings`` per tyre.
+    """
     st = Stepper(v.model, v.road, v.speed, DT, start_x=v.start, initial_state='quasi_static')
-    force, state, x = [], [], []
+    rows = {'force': [], 'contact': [], 'state': [], 'x': []}
     for j in range(samples):
         if j:
             st.step()
         out = st.output_values()
-        force.append(out.force)
-        state.append(st.state.copy())
-        x.append(out.wheel_x)
-    return np.array(force), np.array(state), v.direction * np.array(x), st.lift_offs.sum()
+        for key, value in (('force', out.force), ('contact', out.contact),
+                           ('state', st.state.copy()), ('x', out.wheel_x)):
+            rows[key].append(value)
+    run = {key: np.array(value) for key, value in rows.items()}
+    run['x'] = v.direction * run['x']
+    run.update(lift_offs=st.lift_offs, landings=st.landings)
+    return run
 
 
 def _drive(sim, steps):
@@ -77,11 +86,11 @@ def test_group_stepper_equals_each_vehicles_stepper(road_class, lift):
     assert len(rec) >= 6 and {v.direction for v, *_ in rec.values()} == {1, -1}
     lifted = 0
     for v, force, state, x in rec.values():
-        f_ref, s_ref, x_ref, lifts = _stepper_run(v, len(force))
-        lifted += lifts
-        assert _rel(np.array(force), f_ref) <= 1e-12, v
-        assert _rel(np.array(state), s_ref) <= 1e-12, v
-        assert np.array_equal(np.array(x), x_ref)
+        ref = _stepper_run(v, len(force))
+        lifted += ref['lift_offs'].sum()
+        assert _rel(np.array(force), ref['force']) <= 1e-12, v
+        assert _rel(np.array(state), ref['state']) <= 1e-12, v
+        assert np.array_equal(np.array(x), ref['x'])
     assert (lifted > 0) == lift
     assert (sim.group.n_dof, sim.group.n_wheels) == (4, 2)
 

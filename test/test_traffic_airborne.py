@@ -9,11 +9,9 @@ run.
 """
 import numpy as np
 
+from test_traffic import _stepper_run, DT
 from vload_ros.core.road import iso8608
-from vload_ros.core.stepper import Stepper
 from vload_ros.core.traffic import parse_traffic, TrafficSim
-
-DT = 1e-3
 
 
 def _desc():
@@ -45,19 +43,6 @@ def _drive(sim, steps):
     return rec
 
 
-def _stepper_run(v, samples):
-    st = Stepper(v.model, v.road, v.speed, DT, start_x=v.start, initial_state='quasi_static')
-    force, contact, state = [], [], []
-    for j in range(samples):
-        if j:
-            st.step()
-        out = st.output_values()
-        force.append(out.force)
-        contact.append(out.contact)
-        state.append(st.state.copy())
-    return np.array(force), np.array(contact), np.array(state), st.lift_offs, st.landings
-
-
 def _rel(a, b):
     return np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300)
 
@@ -69,10 +54,11 @@ def test_airborne_steps_in_the_group_equal_each_vehicles_stepper():
     assert len(rec) == 6
     airborne_steps = lifted = 0
     for r in rec.values():
-        f_ref, c_ref, s_ref, lifts, landings = _stepper_run(r['v'], len(r['force']))
+        ref = _stepper_run(r['v'], len(r['force']))
+        c_ref, lifts, landings = ref['contact'], ref['lift_offs'], ref['landings']
         assert np.array_equal(np.array(r['contact']), c_ref), r['v']
-        assert _rel(np.array(r['force']), f_ref) <= 1e-12, r['v']
-        assert _rel(np.array(r['state']), s_ref) <= 1e-12, r['v']
+        assert _rel(np.array(r['force']), ref['force']) <= 1e-12, r['v']
+        assert _rel(np.array(r['state']), ref['state']) <= 1e-12, r['v']
         assert np.array_equal(r['lift_offs'], lifts)
         airborne_steps += int((~c_ref).any(axis=1).sum())
         lifted += int(lifts.sum())

@@ -54,8 +54,8 @@ def _vehicles(path, road, steps):
 
 def _reference(v, samples, road):
     """Force, chainage, elevation per tyre of ``v``'s own Stepper run, and its lift-offs."""
-    force, _, x, lift_offs = _stepper_run(v, samples)
-    return force, x, road.elevation(x), int(lift_offs)
+    ref = _stepper_run(v, samples)
+    return ref['force'], ref['x'], road.elevation(ref['x']), int(ref['lift_offs'].sum())
 
 
 def _series(table, vid):

@@ -134,6 +134,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--seconds', type=float, default=60.0)
     ap.add_argument('--lockstep-steps', type=int, default=20000)
+    ap.add_argument('--dds-profile', default=None,
+                    help='another Fast DDS profile (default: config/fastdds_localhost.xml)')
     ap.add_argument('--qos-reliability', default=None, choices=('reliable', 'best_effort'),
                     help="vehicle_node's qos_reliability (this script's readers follow it)")
     ap.add_argument('--subscribe-all', action='store_true',
@@ -173,7 +175,8 @@ def main():
     # Our own DDS graph: loopback only, and a domain id no other run on this machine uses now
     # (env.sh's per-user default would be shared with the user's other shells).
     from ros_helpers import confine_dds
-    confine_dds()
+    confine_dds(profile=args.dds_profile)
+    print(f'DDS profile: {os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"]}')
     os.environ['ROS_DOMAIN_ID'] = str(lock_free_domain())
 
     import rclpy

@@ -137,9 +137,7 @@ def main():
                     help='another Fast DDS profile for this run (default: config/'
                          'fastdds_localhost.xml, as env.sh sets it)')
     args = ap.parse_args()
-    confine_dds()                            # loopback only, as env.sh sets it
-    if args.dds_profile:
-        os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = os.path.abspath(args.dds_profile)
+    confine_dds(profile=args.dds_profile)    # loopback only, as env.sh sets it
     domain = lock_domain(1 + os.getpid() % 101, skip={1 + os.getuid() % 100})
     if domain is None:
         sys.exit('no free ROS_DOMAIN_ID in 1..101')

@@ -36,15 +36,17 @@ DOMAIN_MIN, DOMAIN_MAX = 1, 101
 _domain_locks = []  # open files holding the flocks for the life of this process
 
 
-def confine_dds(environ=os.environ):
+def confine_dds(environ=os.environ, profile=None):
     """
     Keep DDS on this machine as env.sh does: the loopback profile, range SYSTEM_DEFAULT.
 
     A wider range, ``VLOAD_DDS_NETWORK``, static peers and a discovery server are removed. The
     LOCALHOST range is not used: with it, rmw_fastrtps adds a UDP transport on every interface.
+    ``profile``: another Fast DDS profile instead of ``DDS_PROFILE`` (a bench's A/B run).
     """
-    assert os.path.isfile(DDS_PROFILE), DDS_PROFILE
-    environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = DDS_PROFILE
+    profile = os.path.abspath(profile) if profile else DDS_PROFILE
+    assert os.path.isfile(profile), profile
+    environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = profile
     environ['SKIP_DEFAULT_XML_FILE'] = '1'
     environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SYSTEM_DEFAULT'
     for name in ('VLOAD_DDS_NETWORK', 'ROS_STATIC_PEERS', 'ROS_DISCOVERY_SERVER'):

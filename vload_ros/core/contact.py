@@ -46,11 +46,11 @@ every chainage). A trial sits at the root of the cubic Hermite of the tyre's dis
 between the nearest points on either side (d' from the mode's x''), moved by tol / 4 past it
 toward the side not reached last, so that once that estimate is good two trials close the
 bracket; regula falsi with the Illinois modification takes over where no estimate lies in the
-bracket, bisection where it stops shrinking (``contact_search.locate``). The search ends when the bracket is shorter than
-``tol`` (default 1e-12 s). The rest of the step is then integrated in the new mode the same way,
-and the search repeats if another switch happens (at most ``max_events`` per step). A tyre
-that switches and switches back between two checks (a contact or a flight shorter than the
-remaining step, i.e. a grazing contact) is not seen.
+bracket, bisection where it stops shrinking (``contact_search.locate``). The search ends when
+the bracket is shorter than ``tol`` (default 1e-12 s). The rest of the step is then integrated
+in the new mode the same way, and the search repeats if another switch happens (at most
+``max_events`` per step). A tyre that switches and switches back between two checks (a contact
+or a flight shorter than the remaining step, i.e. a grazing contact) is not seen.
 """
 from __future__ import annotations
 

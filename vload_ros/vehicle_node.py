@@ -200,7 +200,7 @@ class VehicleNode(TickedNode):
     def _on_tick(self, now_ns: int | None = None, target_ns: int | None = None) -> bool:
         """Run the steps due at ``now_ns`` (else the clock once locked); True if more are due."""
         with self._lock:
-            if now_ns is None or target_ns is not None:
+            if now_ns is None:
                 # The time once the lock is held: a callback may have held it a while (the
                 # first road builds the model), and a stale time would start the run late.
                 now_ns = self.get_clock().now().nanoseconds

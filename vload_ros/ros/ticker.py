@@ -1,8 +1,8 @@
 """
 When vehicle_node ticks: a real-time thread on the step grid, or lockstep with ``/clock``.
 
-Both tickers call the node's ``tick(now_ns, target_ns)`` and, once a second, its
-``each_second()`` (the diagnostics). ``start()`` begins, ``stop(timeout_s)`` ends; ``stop``
+Both tickers call the node's ``tick`` and, once a second, its ``each_second()`` (the
+diagnostics). ``start()`` begins, ``stop(timeout_s)`` ends; ``stop``
 returns False if a tick may still be running, so the node knows not to destroy what it uses.
 
 Real time (:class:`RealTimeTicker`): a dedicated thread sleeps to the next tick and ticks. An
@@ -100,8 +100,9 @@ class RealTimeTicker:
     :param period_ns: tick period (a whole number of steps)
     :param position: ``position() -> (origin_ns, sim_ns)`` of the running model, or None while
         nothing runs (then the thread looks again a period later)
-    :param tick: ``tick(now_ns, target_ns)``; an exception is logged (throttled) and the next
-        tick comes a period later
+    :param tick: ``tick(target_ns=...)``, the tick aimed at ``target_ns``: the node reads the
+        time once it holds its lock (a callback may hold it a while); an exception is logged
+        (throttled) and the next tick comes a period later
     :param each_second: called after a tick, once a second
     :param logger: rclpy logger
     :param ok: ``ok() -> bool``; False ends the thread (the context was shut down)
@@ -172,7 +173,7 @@ class RealTimeTicker:
             if self._stop.is_set() or not self._ok():
                 break
             try:
-                self._tick(time.time_ns(), target)
+                self._tick(target_ns=target)
                 if time.monotonic() >= next_second:
                     # Steady 1 Hz (a second missed in a stall is not made up).
                     next_second = max(next_second + 1.0, time.monotonic() + 0.5)

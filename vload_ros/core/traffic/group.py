@@ -275,10 +275,14 @@ class GroupStepper:
         ``TrafficSim`` looks the road up once for everything in between).
         """
         self._j += 1.0
-        # Travel chainages as the Stepper computes them: start + v (j dt), + offset per tyre.
-        front = self._start + self._speed * (self._j * self.dt)
-        np.multiply(front + self._offsets, self._sign, out=self.x)
+        self._road_x(self._j, out=self.x)
         return self.x.take(self.tyre_index)
+
+    def _road_x(self, j: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Road chainage of every tyre slot at local step(s) ``j`` (N, 1) or (k, N, 1), m."""
+        # Travel chainages as the Stepper computes them: start + v (j dt), + offset per tyre.
+        front = self._start + self._speed * (j * self.dt)
+        return np.multiply(front + self._offsets, self._sign, out=out)
 
     def steps_to_exit(self) -> int:
         """Return the steps that all vehicles still take before one is at its last step."""
@@ -291,9 +295,7 @@ class GroupStepper:
         The numbers of ``chainages()`` at each of those steps; ``advance_ahead`` takes them in
         order, with no vehicle added or removed in between.
         """
-        j = self._j + np.arange(1.0, k + 1.0)[:, None, None]
-        front = self._start + self._speed * (j * self.dt)
-        self._x_ahead = np.multiply(front + self._offsets, self._sign)
+        self._x_ahead = self._road_x(self._j + np.arange(1.0, k + 1.0)[:, None, None])
         return self._x_ahead.reshape(k, -1).take(self.tyre_index, axis=1)
 
     def advance_ahead(self, m: int, z: np.ndarray, slope: np.ndarray) -> None:

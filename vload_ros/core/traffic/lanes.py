@@ -6,9 +6,9 @@ front tyre at travel chainage ``s = start + v t``, the other tyres behind it at 
 In a lane of direction +1 the travel chainage is the road chainage; in a lane of direction -1
 it is its negative, and the vehicle drives on the mirrored road ``z_m(s) = z(-s)``,
 ``dz_m/ds = -z'(-s)`` (``MirroredRoad``), so the models, which only move forward, need no
-change. For now every lane reads the one road profile (two-track roads come later): the road
-lookup of all tyres is ``road_lookup`` (``road_inputs`` for one group), the one place a lane's
-own track would replace.
+change. For now every lane reads the one road profile (two-track roads come later): each step
+looks up every tyre on the road at once (``TrafficSim``; ``road_inputs`` at a vehicle's
+entry), the place a lane's own track would replace.
 """
 from __future__ import annotations
 
@@ -127,24 +127,3 @@ def input_rate(slope: np.ndarray, velocity: np.ndarray, out: np.ndarray | None =
     signed speed (m/s) of the vehicle along the road's chainage.
     """
     return np.multiply(slope, velocity, out=out)
-
-
-def road_lookup(road, chainages: list) -> list:
-    """
-    Elevation and slope at the tyres of several groups from one road lookup.
-
-    ``chainages``: (N_g, w_g) arrays of road chainages (m); returns one (z, slope) pair of the
-    same shape per array. One lookup of every tyre on the road: the place a lane's own track
-    will go (two-track roads).
-    """
-    if not chainages:
-        return []
-    if len(chainages) == 1:
-        return [road.elevation_slope(chainages[0])]
-    z, slope = road.elevation_slope(np.concatenate([c.ravel() for c in chainages]))
-    out, a = [], 0
-    for c in chainages:
-        b = a + c.size
-        out.append((z[a:b].reshape(c.shape), slope[a:b].reshape(c.shape)))
-        a = b
-    return out

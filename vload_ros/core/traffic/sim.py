@@ -18,7 +18,7 @@ import numpy as np
 from .description import TrafficDescription
 from .fleet import VehicleFactory, VehicleInstance
 from .group import GroupStepper
-from .lanes import lane_tracks, road_lookup
+from .lanes import lane_tracks
 from ..models import build_model
 
 
@@ -113,7 +113,7 @@ class TrafficSim:
                 self.left = group.remove(~done)
             if group.size:
                 # One road lookup for every tyre.
-                group.advance(*road_lookup(self.road, [group.chainages()])[0])
+                group.advance(*self.road.elevation_slope(group.chainages()))
         self.left_total += len(self.left)
         self.step_count += 1
         self._admit()
@@ -134,7 +134,7 @@ class TrafficSim:
                 yield
                 continue
             group = self.group
-            z, slope = road_lookup(self.road, [group.chainages_ahead(k)])[0]
+            z, slope = self.road.elevation_slope(group.chainages_ahead(k))
             for m in range(k):
                 self.entered, self.left = [], []
                 group.advance_ahead(m, z[m], slope[m])

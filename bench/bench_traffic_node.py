@@ -29,6 +29,7 @@ Run: ``source env.sh && python bench/bench_traffic_node.py`` (needs ``make build
 import argparse
 import os
 from pathlib import Path
+import statistics
 import sys
 import tempfile
 import time
@@ -87,14 +88,15 @@ class StampReader:
         self.last = max(self.last, self._stamp(data) or 0)
 
     def drain(self):
-        """Take every message waiting (no executor pass per message)."""
-        sub = self.sub
+        """Take every message waiting (no executor pass per message); return how many."""
+        sub, count = self.sub, 0
         while True:
             with sub.handle:
                 taken = sub.handle.take_message(sub.msg_type, True)
             if taken is None:
-                return
+                return count
             self._take(taken[0])
+            count += 1
 
 
 def _diagnostics(diags, prefix):
@@ -116,21 +118,21 @@ def core_costs(args, steps: int = 2000) -> None:
     from vload_ros.core.roadspec import parse_road_spec
     from vload_ros.core.stepper import Stepper
     from vload_ros.core.traffic import load_traffic, TrafficSim
-    from vload_ros.ros.traffic_messages import LoadCloud
+    from vload_ros.ros.traffic_messages import LoadCloud, PointBuffer
     from vload_ros.ros.vehicle_messages import VehicleMessages
 
     desc, road = load_traffic(args.traffic_file), parse_road_spec(args.road)
     sim = TrafficSim(desc, road, 1e-3)
     for _ in range(6000):                    # every vehicle on the road, quasi-static start over
         sim.step()
-    cloud, events = LoadCloud('road', True), sim.group.events
+    cloud, points, events = LoadCloud('road', True), PointBuffer(), sim.group.events
     c0 = time.process_time()
     for _ in range(steps):
         sim.step()
-        cloud.pack(1, 2, sim.loads())
+        cloud.pack(1, 2, points.fill(sim.loads()).tobytes())
     traffic_us = (time.process_time() - c0) / steps * 1e6
     events = (sim.group.events - events) / steps
-    parts = _part_costs(sim, cloud, steps)
+    parts = _part_costs(sim, lambda loads: cloud.pack(1, 2, points.fill(loads).tobytes()), steps)
     # The same vehicles, each as a vehicle_node integrates and packs it (loads only).
     singles = []
     for v in sim.vehicles():
@@ -155,7 +157,7 @@ def core_costs(args, steps: int = 2000) -> None:
           f'{single_us:.0f} us per step; ratio {single_us / traffic_us:.1f}')
 
 
-def _part_costs(sim, cloud, steps: int) -> dict:
+def _part_costs(sim, pack, steps: int) -> dict:
     """CPU per step (us) of the parts of the traffic's step, each call timed, over ``steps``."""
     group = sim.group
     cpu = dict.fromkeys(('step', 'chainages', 'advance', 'event steps', 'loads + bytes'), 0.0)
@@ -171,8 +173,7 @@ def _part_costs(sim, cloud, steps: int) -> dict:
     for name, attr in (('chainages', 'chainages'), ('advance', 'advance'),
                        ('event steps', '_event_step')):
         setattr(group, attr, timed(name, getattr(group, attr)))
-    step, loads = timed('step', sim.step), timed('loads + bytes', lambda: cloud.pack(
-        1, 2, sim.loads()))
+    step, loads = timed('step', sim.step), timed('loads + bytes', lambda: pack(sim.loads()))
     for _ in range(steps):
         step()
         loads()
@@ -289,17 +290,34 @@ def _mean_cost(diags, key):
 
 
 def _lockstep(rclpy, node, clock, reader, t0, sim_s, step_ms=10, window=8):
+    """
+    Run the clock ``sim_s`` simulated seconds ahead of ``t0``; return simulated s per wall s.
+
+    The reader takes what has arrived, then naps 0.5 ms if nothing had (an executor pass per
+    cloud would cost this process more than the node spends publishing it); the executor runs
+    every 50 ms for the diagnostics. A stall of 10 s ends the run.
+    """
     from builtin_interfaces.msg import Time
     from rosgraph_msgs.msg import Clock
     t = t0
     target = t0 + int(sim_s * 1e9)
-    w0 = time.monotonic()
+    w0 = spin_at = time.monotonic()
+    last, seen_at = reader.last, w0
     while reader.last < target:
         while t < target and t - reader.last < window * step_ms * 10**6:
             t += step_ms * 10**6
             clock.publish(Clock(clock=Time(sec=t // 10**9, nanosec=t % 10**9)))
-        rclpy.spin_once(node, timeout_sec=0.5)
-        reader.drain()
+        now = time.monotonic()
+        if reader.drain():
+            last, seen_at = reader.last, now
+        elif now - seen_at > 10.0:
+            sys.exit(f'lockstep stalled at {last} ns')
+        else:
+            time.sleep(0.0005)
+        if now >= spin_at:
+            rclpy.spin_once(node, timeout_sec=0.0)
+            reader.drain()
+            spin_at = now + 0.05
     return sim_s / (time.monotonic() - w0)
 
 
@@ -318,38 +336,75 @@ def _start_lockstep(rclpy, node, clock, reader, proc_name):
     return reader.last
 
 
-def lockstep(ctx, args):
-    """Part 3: lockstep speed of the traffic_node and of one vehicle_node."""
+def _child_pids(pid):
+    """Pids of the processes whose parent is ``pid`` (the traffic_node's worker)."""
+    out = []
+    for entry in os.listdir('/proc'):
+        if entry.isdigit():
+            try:
+                with open(f'/proc/{entry}/stat') as f:
+                    if int(f.read().rsplit(')', 1)[1].split()[1]) == pid:
+                        out.append(int(entry))
+            except (OSError, ValueError):
+                continue
+    return out
+
+
+def _traffic_lockstep(ctx, args, clock, worker: bool, run: int):
+    """One lockstep run of a traffic_node (``worker_process`` as given); print its figures."""
     rclpy, node, exe, env, log, diags, qos = ctx
-    from geometry_msgs.msg import WrenchStamped
-    from rosgraph_msgs.msg import Clock
-    clock = node.create_publisher(Clock, '/clock', 10)
-    reader = StampReader(node, '/ls/contact/loads', qos)
+    ns = f'/ls{run}'
+    reader = StampReader(node, f'{ns}/contact/loads', qos)
     proc = start(os.path.join(exe, 'traffic_node'),
-                 ['-r', '__ns:=/ls', '-p', f'traffic_file:={args.traffic_file}',
-                  '-p', 'road_source:=spec', '-p', 'use_sim_time:=true'], env, log)
+                 ['-r', f'__ns:={ns}', '-p', f'traffic_file:={args.traffic_file}',
+                  '-p', 'road_source:=spec', '-p', 'use_sim_time:=true',
+                  '-p', f'worker_process:={str(worker).lower()}'], env, log)
     t0 = _start_lockstep(rclpy, node, clock, reader, 'traffic_node')
     _lockstep(rclpy, node, clock, reader, t0, 6.0)           # every vehicle on the road
-    print(f'3. lockstep, clock steps of 10 ms, 8 in flight, {args.lockstep_seconds:g} s '
-          f'simulated each:')
     diags.clear()
-    c0, th0, w0 = cpu_seconds(proc.pid), thread_cpu_seconds(proc.pid), time.monotonic()
+    kids = _child_pids(proc.pid)
+    pids = [proc.pid] + kids
+    c0, th0 = [cpu_seconds(p) for p in pids], thread_cpu_seconds(proc.pid)
+    here0, w0 = time.process_time(), time.monotonic()
     speed = _lockstep(rclpy, node, clock, reader, reader.last, args.lockstep_seconds)
     wall = time.monotonic() - w0
-    cpu = 100.0 * (cpu_seconds(proc.pid) - c0) / wall
+    cpu = [100.0 * (cpu_seconds(p) - c) / wall for p, c in zip(pids, c0)]
+    here = 100.0 * (time.process_time() - here0) / wall
     th1 = thread_cpu_seconds(proc.pid)
-    mine = _diagnostics(diags, '/ls/')
+    mine = _diagnostics(diags, f'{ns}/')
     stop(proc)
-    print(f'  traffic_node ({"/".join(d["vehicles_on_road"] for d in mine[-1:])} vehicles on '
-          f'the road): {speed:.2f} x real time, CPU {cpu:.0f} % of one core; goal >= 5x '
-          f'{"yes" if speed >= 5.0 else "NO"}')
+    node.destroy_subscription(reader.sub)
+    print(f'  worker_process {str(worker).lower()}: {speed:.2f} x real time; goal >= 5x '
+          f'{"yes" if speed >= 5.0 else "NO"} '
+          f'({"/".join(d["vehicles_on_road"] for d in mine[-1:])} vehicles on the road)')
+    print(f'    CPU (% of one core): traffic_node {cpu[0]:.0f}, its worker '
+          f'{sum(cpu[1:]):.0f}, this reader {here:.0f}')
     per_thread = sorted(((th1.get(k, 0.0) - th0.get(k, 0.0), k) for k in th1), reverse=True)
-    print('  CPU by thread (% of one core): ' + ', '.join(
+    print('    traffic_node by thread: ' + ', '.join(
         f'{name} {100.0 * sec / wall:.1f}' for sec, name in per_thread if sec > 0.005))
     costs = ', '.join(
         f'{key} {_mean_cost(mine[1:], key):.1f}' for key in ('integration', 'messages',
                                                              'publishing'))
-    print(f'  wall per step: {1e3 / speed:.1f} us; the node costs per step: {costs} us')
+    print(f'    wall per step: {1e3 / speed:.1f} us; the node per step: {costs} us')
+    return speed
+
+
+def lockstep(ctx, args):
+    """Part 3: lockstep speed of the traffic_node (worker process or not) and of a vehicle_node."""
+    rclpy, node, exe, env, log, diags, qos = ctx
+    from geometry_msgs.msg import WrenchStamped
+    from rosgraph_msgs.msg import Clock
+    clock = node.create_publisher(Clock, '/clock', 10)
+    print(f'3. lockstep, clock steps of 10 ms, 8 in flight, {args.lockstep_seconds:g} s '
+          f'simulated each; traffic_node with and without its worker process, alternated:')
+    speeds = {True: [], False: []}
+    for run in range(2 * args.lockstep_repeats):
+        worker = run % 2 == 0
+        speeds[worker].append(_traffic_lockstep(ctx, args, clock, worker, run))
+    for worker, values in speeds.items():
+        print(f'  worker_process {str(worker).lower()}: ' + ', '.join(f'{v:.2f}' for v in values)
+              + ' x real time')
+    speed = statistics.median(speeds[True])
     # One vehicle_node the same way, answered by its front wrench.
     road = start(os.path.join(exe, 'roughness_node'),
                  ['-r', '__ns:=/lsv', '-p', f'spec:={args.road}', '-p', 'length:=4000.0'], env,
@@ -373,6 +428,8 @@ def parse_args():
                     help='window of the vehicle_nodes, s')
     ap.add_argument('--lockstep-seconds', type=float, default=20.0,
                     help='simulated time of each lockstep run, s')
+    ap.add_argument('--lockstep-repeats', type=int, default=2,
+                    help='lockstep runs of the traffic_node with and without its worker, each')
     ap.add_argument('--road', default='iso8608:class=C,seed=1,length=4000', help='road spec')
     ap.add_argument('--parts', default='core,rt,compare,lockstep',
                     help='comma-separated parts to run: core, rt, compare, lockstep')

@@ -39,3 +39,5 @@
     qos_reliability: 'reliable'
     # also publish vehicles/v<id>/contact/<wheel>/wrench and point per vehicle, as vehicle_node does (publishers made as a vehicle enters and destroyed as it leaves; costly for large fleets)
     per_vehicle_topics: false
+    # lockstep (use_sim_time): compute the steps in a second process while the node publishes (two cores); real time and per_vehicle_topics always compute in the node
+    worker_process: true

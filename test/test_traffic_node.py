@@ -25,7 +25,7 @@ from vload_ros.core.traffic import lane_tracks, load_traffic, VehicleFactory  # 
 from vload_ros.core.traffic.fleet import tyre_y  # noqa: E402
 from vload_ros.ros.fast_publish import decode_mismatches  # noqa: E402
 from vload_ros.ros.traffic_messages import (cloud_arrays, cloud_cases, LoadCloud,  # noqa: E402
-                                            POINT_STEP)
+                                            POINT_STEP, PointBuffer)
 
 from _lockstep import MS, stamp_ns  # noqa: E402,I100
 from _road_source import RoadSource  # noqa: E402
@@ -253,7 +253,7 @@ def test_cloud_bytes_decode_to_rclpys_message_and_a_defect_is_caught():
         cloud_arrays(bytes(39))
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import PointCloud2
-    empty = deserialize_message(LoadCloud('road', True).pack(3, 4, _empty_loads()), PointCloud2)
+    empty = deserialize_message(LoadCloud('road', True).pack(3, 4, b''), PointCloud2)
     assert (empty.width, empty.row_step, len(empty.data)) == (0, 0, 0)
     assert (empty.header.stamp.sec, empty.header.stamp.nanosec) == (3, 4)
     assert [f.name for f in empty.fields] == ['x', 'y', 'z', 'force', 'vehicle', 'wheel']
@@ -261,7 +261,7 @@ def test_cloud_bytes_decode_to_rclpys_message_and_a_defect_is_caught():
 
 def test_cloud_of_a_kept_layout_takes_each_steps_values_and_a_new_layout_whole():
     from vload_ros.core.traffic import StepLoads
-    cloud = LoadCloud('road', True)
+    cloud, points = LoadCloud('road', True), PointBuffer()
     vehicle, wheel, y = np.array([3, 3, 4]), np.array([0, 1, 0]), np.array([1.0, -1.0, 2.0])
 
     def loads(x, vehicle=vehicle, wheel=wheel, y=y):
@@ -272,7 +272,8 @@ def test_cloud_of_a_kept_layout_takes_each_steps_values_and_a_new_layout_whole()
     def decoded(step_loads):
         from rclpy.serialization import deserialize_message
         from sensor_msgs.msg import PointCloud2
-        return cloud_arrays(deserialize_message(cloud.pack(0, 0, step_loads), PointCloud2))
+        data = points.fill(step_loads).tobytes()
+        return cloud_arrays(deserialize_message(cloud.pack(0, 0, data), PointCloud2))
 
     # The same layout arrays, new values each step (as TrafficSim.loads hands them out).
     for x in ([1.0, 2.0, 3.0], [4.0, 5.0, 6.0]):
@@ -283,9 +284,3 @@ def test_cloud_of_a_kept_layout_takes_each_steps_values_and_a_new_layout_whole()
     pts = decoded(loads([7.0, 8.0], vehicle[:2].copy(), wheel[:2].copy(), y[:2] + 5.0))
     assert pts['x'].tolist() == [7.0, 8.0] and pts['y'].tolist() == [6.0, 4.0]
     assert pts['vehicle'].tolist() == [3, 3] and pts['wheel'].tolist() == [0, 1]
-
-
-def _empty_loads():
-    from vload_ros.core.traffic import StepLoads
-    e = np.zeros(0)
-    return StepLoads(0.0, e.astype(int), e.astype(int), e, e, e, e, e.astype(bool))

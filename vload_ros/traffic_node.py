@@ -13,7 +13,9 @@ simulation time of the step (docs/traffic_node.md has every field):
 * ``/diagnostics`` (1 Hz); optionally per-vehicle wrench and point topics.
 
 Real time or, with ``use_sim_time``, lockstep with ``/clock``: the tickers, the step scheduler
-and the step contract of vehicle_node (every step of every tyre is published).
+and the step contract of vehicle_node (every step of every tyre is published). In lockstep, with
+``worker_process`` (the default), the steps are computed in a second process while the node
+publishes (``ros.traffic_engine``).
 """
 from __future__ import annotations
 
@@ -23,13 +25,14 @@ import threading
 import time
 
 from .core.clock import StepScheduler, TickKind
-from .core.traffic import TrafficSim, vehicle_record
-from .ros.node_main import run_node
+from .ros.node_main import NodeFailure, run_node
 from .ros.parameters import ParameterBinding
 from .ros.road_input import road_summary, RoadInput
 from .ros.ticked_node import TickedNode
 from .ros.traffic_config import build_settings, check_road, TABLE
 from .ros.traffic_diagnostics import TrafficDiagnostics, TrafficRunState
+from .ros.traffic_engine import LocalTraffic, StepRecord, TrafficCounts, WorkerError, \
+    WorkerTraffic
 from .ros.traffic_messages import vehicles_text
 from .ros.traffic_topics import TrafficTopics
 from .vehicle_node import keep_use_sim_time, steps_per_tick
@@ -53,7 +56,10 @@ class TrafficNode(TickedNode):
                                                self._scheduler, not sim_time)
         self._topics = TrafficTopics(self, config)
         self._road = self.settings.road
-        self._sim: TrafficSim | None = None
+        # Lockstep may compute ahead in a worker; real time and per-vehicle topics in the node.
+        self._engine = (WorkerTraffic() if sim_time and config.worker_process
+                        and self._topics.per_vehicle is None else LocalTraffic())
+        self._last: StepRecord | None = None
         self._records: dict[int, str] = {}
         self._restarts = self._rejected_clocks = 0
         # Ticks, diagnostics and new roads come from up to three threads: one lock keeps every
@@ -66,7 +72,8 @@ class TrafficNode(TickedNode):
         self.get_logger().info(
             f'traffic of {self.settings.path}: {len(desc.lanes)} lanes, classes '
             f'{", ".join(c.name for c in desc.classes)}, seed {desc.seed}, dt {self.dt:g} s'
-            f'{"" if self._topics.fast else ", plain messages"}; '
+            f'{"" if self._topics.fast else ", plain messages"}'
+            f'{", steps in a worker process" if isinstance(self._engine, WorkerTraffic) else ""}; '
             + ('waiting for road/profile' if self._road is None
                else f'road {self.settings.road_spec}'))
         self._ticker.start()
@@ -99,80 +106,80 @@ class TrafficNode(TickedNode):
                 now_ns = self.get_clock().now().nanoseconds
             if self._road is None:
                 return False
-            if target_ns is not None and self._sim is not None:
+            if target_ns is not None and self._last is not None:
                 self._diagnostics.wake.add(now_ns - target_ns)
-            plan = self._scheduler.plan(now_ns)
-            if plan.kind is TickKind.START or plan.kind is TickKind.RESET:
-                self._start(plan.kind is TickKind.RESET)
-            else:
-                if plan.kind is TickKind.SKIP:
-                    self.get_logger().warning(
-                        f'{plan.skipped} steps ({plan.skipped * self.dt:.3f} s) skipped: the '
-                        'traffic fell behind the clock by more than max_lag')
-                self._run_steps(plan.steps)
+            try:
+                self._follow(self._scheduler.plan(now_ns))
+            except WorkerError as exc:
+                raise NodeFailure(str(exc)) from None
             return now_ns - self._scheduler.sim_time_ns >= self._scheduler.dt_ns
+
+    def _follow(self, plan) -> None:
+        """Start, restart or step the traffic as the scheduler's ``plan`` says."""
+        if plan.kind is TickKind.START or plan.kind is TickKind.RESET:
+            self._start(plan.kind is TickKind.RESET)
+            return
+        if plan.kind is TickKind.SKIP:
+            self.get_logger().warning(
+                f'{plan.skipped} steps ({plan.skipped * self.dt:.3f} s) skipped: the traffic '
+                'fell behind the clock by more than max_lag')
+        self._run_steps(plan.steps)
 
     def _start(self, clock_went_back: bool) -> None:
         """Start the traffic afresh: its first step at the scheduler's origin."""
-        if self._sim is not None:
+        if self._last is not None:
             self._restarts += 1
             if self._topics.per_vehicle is not None:
                 self._topics.per_vehicle.clear()
         if clock_went_back:
             self.get_logger().warning('clock jumped backwards: traffic restarted (every '
                                       'vehicle from its description again)')
-        self._sim = TrafficSim(self.settings.description, self._road, self.dt, self.unilateral)
+        costs, t_a = self._diagnostics.costs, time.perf_counter()
+        record = self._engine.start(self.settings.description, self._road, self.dt,
+                                    self.unilateral)
+        costs.integration += time.perf_counter() - t_a
         self._records = {}
-        self._publish_step(self._scheduler.origin_ns)
+        self._publish_step(self._scheduler.origin_ns, record)
 
     def _run_steps(self, steps: int) -> None:
-        sim, dt_ns, costs = self._sim, self._scheduler.dt_ns, self._diagnostics.costs
+        dt_ns, costs, perf = self._scheduler.dt_ns, self._diagnostics.costs, time.perf_counter
         t_ns = self._scheduler.sim_time_ns - steps * dt_ns
-        perf = time.perf_counter
-        # One iteration of TrafficSim.run per step (steps of one tick share a road lookup).
-        stepping = sim.run(steps)
+        # One record per step (the steps of one tick share a road lookup).
+        stepping = self._engine.run(steps)
         for _ in range(steps):
             t_a = perf()
-            next(stepping)
+            record = next(stepping)
             costs.integration += perf() - t_a
             t_ns += dt_ns
-            self._publish_step(t_ns)
+            self._publish_step(t_ns, record)
 
-    def _publish_step(self, t_ns: int) -> None:
+    def _publish_step(self, t_ns: int, record: StepRecord) -> None:
         """Publish the step ``t_ns``: the vehicle list if it changed, the cloud (timed)."""
-        sim, costs, perf, topics = self._sim, self._diagnostics.costs, time.perf_counter, \
-            self._topics
+        costs, perf, topics = self._diagnostics.costs, time.perf_counter, self._topics
+        self._last = record
         t_a = perf()
-        if sim.entered or sim.left:
-            self._announce(t_ns)
+        if record.entered or record.left:
+            self._announce(t_ns, record)
+        cloud = topics.pack_loads(record.points, t_ns)
         t_b = perf()
-        loads = sim.loads()
-        t_c = perf()
-        cloud = topics.pack_loads(loads, t_ns)
-        t_d = perf()
-        topics.publish_loads(cloud, loads, t_ns)
-        costs.integration += t_c - t_b
-        costs.messages += (t_b - t_a) + (t_d - t_c)
-        costs.publishing += perf() - t_d
+        topics.publish_loads(cloud)
+        if topics.per_vehicle is not None:
+            topics.per_vehicle.step(self._engine.sim, t_ns)
+        costs.messages += t_b - t_a
+        costs.publishing += perf() - t_b
         costs.steps += 1
 
-    def _announce(self, t_ns: int) -> None:
+    def _announce(self, t_ns: int, record: StepRecord) -> None:
         """Publish the vehicles on the road at step ``t_ns`` (some entered or left)."""
-        sim, desc, per_vehicle = self._sim, self.settings.description, self._topics.per_vehicle
-        for v in sim.left:
-            self._records.pop(v.vid, None)
-            if per_vehicle is not None:
-                per_vehicle.remove(v.vid)
-        for v in sim.entered:
-            record = vehicle_record(v, desc.vclass(v.vclass).preset)
-            record['entry_stamp_ns'] = t_ns
+        for vid in record.left:
+            self._records.pop(vid, None)
+        for entry in record.entered:
+            entry['entry_stamp_ns'] = t_ns
             # Ids grow in order of entry: the records stay in id order.
-            self._records[v.vid] = json.dumps(record)
-            if per_vehicle is not None:
-                per_vehicle.add(v)
+            self._records[entry['id']] = json.dumps(entry)
         self._topics.publish_vehicles(vehicles_text(
             t_ns, self._scheduler.origin_ns, self.dt, self._records,
-            [v.vid for v in sim.entered], [v.vid for v in sim.left]))
+            [entry['id'] for entry in record.entered], record.left))
 
     # -- diagnostics -----------------------------------------------------------------------
     def _publish_diagnostics(self) -> None:
@@ -184,15 +191,17 @@ class TrafficNode(TickedNode):
             self.get_logger().warning(held)
 
     def _run_state(self) -> TrafficRunState:
-        sim = self._sim
+        c = TrafficCounts() if self._last is None else self._last.counts
         return TrafficRunState(
-            waiting=self._road is None, on_road=0 if sim is None else sim.size,
-            tyres=0 if sim is None else sim.tyres,
-            entered=0 if sim is None else sim.entered_total,
-            left=0 if sim is None else sim.left_total,
-            lift_offs=0 if sim is None else sim.lift_off_events, restarts=self._restarts,
+            waiting=self._road is None, on_road=c.on_road, tyres=c.tyres, entered=c.entered,
+            left=c.left, lift_offs=c.lift_offs, restarts=self._restarts,
             rejected_roads=0 if self._roads is None else self._roads.rejected,
             rejected_clocks=self._rejected_clocks)
+
+    def destroy_node(self) -> None:
+        """Stop the ticks, end the worker process (if any), destroy the node."""
+        super().destroy_node()
+        self._engine.close()
 
 
 def main(args=None) -> int:

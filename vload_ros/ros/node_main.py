@@ -7,6 +7,9 @@ ROS argument or params file (checked before and by ``rclpy.init``), an invalid p
 that names no parameter of this node (:func:`vload_ros.ros.startup.check_overrides`; overrides
 under a wildcard key only warn).
 
+A node that cannot go on raises :class:`NodeFailure` from a callback: ONE ``FATAL`` line, exit
+code 1.
+
 Stopping: SIGINT or SIGTERM at any moment ends the node with exit code 0 and no traceback. The
 console-script entry points (:mod:`vload_ros._entry`) handle a signal before ROS starts; from
 ``rclpy.init`` on, rclpy's handler shuts the context down and the spin returns. Once a stop is
@@ -32,6 +35,10 @@ _PARAMETER_ERRORS = (ValueError, ParameterException)
 SPIN_WAIT_S = 0.5
 
 
+class NodeFailure(RuntimeError):
+    """A running node cannot go on (its message says why): one FATAL line, exit code 1."""
+
+
 def run_node(node_class, name: str, args=None) -> int:
     """Create ``node_class()`` and spin it until a signal or shutdown; return the exit code."""
     _entry.ros_starting()
@@ -53,6 +60,9 @@ def run_node(node_class, name: str, args=None) -> int:
         code = _fatal(logger, exc)
     except _PARAMETER_ERRORS as exc:
         code = 0 if _stopping() else _fatal(logger, exc)
+    except NodeFailure as exc:
+        logger.fatal(str(exc))
+        code = 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:

@@ -50,6 +50,9 @@ SPECS = (
     ParamSpec('per_vehicle_topics', False, 'also publish vehicles/v<id>/contact/<wheel>/wrench '
               'and point per vehicle, as vehicle_node does (publishers made as a vehicle enters '
               'and destroyed as it leaves; costly for large fleets)', '', read_only=True),
+    ParamSpec('worker_process', True, 'lockstep (use_sim_time): compute the steps in a second '
+              'process while the node publishes (two cores); real time and per_vehicle_topics '
+              'always compute in the node', '', read_only=True),
 )
 
 #: The table of traffic_node's parameters.

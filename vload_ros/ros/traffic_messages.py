@@ -96,7 +96,7 @@ def _find(buffer: bytes, pattern: bytes, what: str) -> int:
 
 class LoadCloud:
     """
-    ``pack(sec, nanosec, loads)``: the ``contact/loads`` message of one step.
+    ``pack(sec, nanosec, data)``: the ``contact/loads`` message of one step's points.
 
     CDR bytes with ``fast``, else the plain PointCloud2 (filled in place: publish it before the
     next pack).
@@ -105,7 +105,6 @@ class LoadCloud:
     def __init__(self, frame_id: str, fast: bool = True) -> None:
         self.fast = fast
         self._msg = cloud_message(frame_id)
-        self._points = PointBuffer()
         if fast:
             self._init_fast()
 
@@ -132,10 +131,9 @@ class LoadCloud:
                         buf[row + 4:data - 4])
         self._tail = buf[data + len(pattern):]
 
-    def pack(self, sec: int, nanosec: int, loads):
-        """Return the cloud of ``loads`` (a ``StepLoads``) stamped sec.nanosec."""
-        data = self._points.fill(loads).tobytes()
-        n = loads.force.size
+    def pack(self, sec: int, nanosec: int, data: bytes):
+        """Return the cloud of the points ``data`` (``POINT_DTYPE`` bytes) stamped sec.nanosec."""
+        n = len(data) // POINT_STEP
         if self.fast:
             c = self._consts
             head = self._head.pack(c[0], sec, nanosec, c[1], n, c[2], n * POINT_STEP, c[3],
@@ -184,8 +182,9 @@ def cloud_cases(frame_id: str) -> list:
         k = np.arange(n)
         loads = StepLoads(0.5, k // 2 + 7, k % 2, 12.5 - 1.25 * k, 1.75 - 0.5 * k,
                           1e-3 * (k + 1), 1000.0 + 17.25 * k, np.ones(n, bool))
+        data = PointBuffer().fill(loads).tobytes()
         # A plain LoadCloud per case: its message is filled in place.
         cases.append((f'contact/loads ({n} points)', PointCloud2,
-                      fast.pack(1_700_000_123, 987_654_321, loads),
-                      LoadCloud(frame_id, False).pack(1_700_000_123, 987_654_321, loads)))
+                      fast.pack(1_700_000_123, 987_654_321, data),
+                      LoadCloud(frame_id, False).pack(1_700_000_123, 987_654_321, data)))
     return cases

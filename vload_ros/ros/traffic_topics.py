@@ -68,15 +68,13 @@ class TrafficTopics:
         self.per_vehicle = (PerVehicleTopics(node, config, self.load_qos, self.fast)
                             if config.per_vehicle_topics else None)
 
-    def pack_loads(self, loads, t_ns: int):
-        """Return the cloud of one step's ``StepLoads``, stamped ``t_ns`` (bytes or message)."""
-        return self._cloud.pack(*divmod(t_ns, 1_000_000_000), loads)
+    def pack_loads(self, points: bytes, t_ns: int):
+        """Return the cloud of one step's points, stamped ``t_ns`` (bytes or message)."""
+        return self._cloud.pack(*divmod(t_ns, 1_000_000_000), points)
 
-    def publish_loads(self, cloud, loads, t_ns: int) -> None:
-        """Publish a packed cloud (and the per-vehicle topics of its ``loads``, if on)."""
+    def publish_loads(self, cloud) -> None:
+        """Publish a packed cloud."""
         self._loads(cloud)
-        if self.per_vehicle is not None:
-            self.per_vehicle.publish(loads, *divmod(t_ns, 1_000_000_000))
 
     def publish_vehicles(self, text: str) -> None:
         """Publish the ``traffic/vehicles`` JSON ``text``."""
@@ -113,6 +111,14 @@ class PerVehicleTopics:
         if entry is not None:
             for pub in entry[1]:
                 self._node.destroy_publisher(pub)
+
+    def step(self, sim, t_ns: int) -> None:
+        """Publish what ``sim`` (a ``TrafficSim``) did in its step: who left, entered, loads."""
+        for v in sim.left:
+            self.remove(v.vid)
+        for v in sim.entered:
+            self.add(v)
+        self.publish(sim.loads(), *divmod(t_ns, 1_000_000_000))
 
     def clear(self) -> None:
         """Destroy every vehicle's publishers."""

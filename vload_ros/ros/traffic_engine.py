@@ -115,7 +115,9 @@ class WorkerTraffic:
             p for p in (package_root, env.get('PYTHONPATH', '')) if p)
         self._proc = subprocess.Popen(
             [sys.executable, '-m', 'vload_ros.ros.traffic_worker'], stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE, env=env, bufsize=PIPE_BYTES, close_fds=True)
+            stdout=subprocess.PIPE, env=env, bufsize=PIPE_BYTES, close_fds=True,
+            # Its own session: a Ctrl-C to the node's group does not interrupt its imports.
+            start_new_session=True)
         self._generation = 0
         self._setup_path: str | None = None
 

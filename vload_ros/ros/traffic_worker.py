@@ -8,8 +8,8 @@ traffic description, the road, dt and the tyre law. For each, the worker starts 
 changes if any, the points), from step 0 on, as far ahead as the pipe holds. Between steps it
 looks for a new request. It ends at the end of its input, or when its reader goes.
 
-SIGINT and SIGTERM are ignored: a Ctrl-C or a launch stop reaches the node too, and the node
-ends the worker by closing its input.
+The worker runs in its own session, and ignores SIGINT and SIGTERM: the node ends it by closing
+its input (also when the node dies).
 """
 from __future__ import annotations
 

@@ -70,18 +70,19 @@ def serve(fd_in: int, fd_out: int) -> None:
     engine = LocalTraffic()
     request = _read_request(fd_in)
     while request is not None:
-        generation, setup = request
-        _write(fd_out, generation, engine.start(*setup))
-        request = None
-        while request is None:
-            for record in engine.run(BLOCK_STEPS):
-                _write(fd_out, generation, record)
-                if poll.poll(0):
-                    # A new run, or the end of the input: the steps of this one stop here.
-                    request = _read_request(fd_in) or ()
-                    break
-        if request == ():
-            return
+        request = _run(engine, request, poll, fd_in, fd_out)
+
+
+def _run(engine: LocalTraffic, request, poll, fd_in: int, fd_out: int):
+    """Write the steps of one run until the next request; return it (None: the input ended)."""
+    generation, setup = request
+    _write(fd_out, generation, engine.start(*setup))
+    while True:
+        for record in engine.run(BLOCK_STEPS):
+            _write(fd_out, generation, record)
+            if poll.poll(0):
+                # A new run, or the end of the input (a hang-up): this run stops here.
+                return _read_request(fd_in)
 
 
 def main() -> int:

@@ -24,7 +24,7 @@ import sys
 import threading
 import time
 
-from .core.clock import StepScheduler, TickKind
+from .core.clock import StepScheduler
 from .ros.node_main import NodeFailure, run_node
 from .ros.parameters import ParameterBinding
 from .ros.road_input import road_summary, RoadInput
@@ -109,21 +109,10 @@ class TrafficNode(TickedNode):
             if target_ns is not None and self._last is not None:
                 self._diagnostics.wake.add(now_ns - target_ns)
             try:
-                self._follow(self._scheduler.plan(now_ns))
+                self._follow(self._scheduler.plan(now_ns), 'traffic')
             except WorkerError as exc:
                 raise NodeFailure(str(exc)) from None
             return now_ns - self._scheduler.sim_time_ns >= self._scheduler.dt_ns
-
-    def _follow(self, plan) -> None:
-        """Start, restart or step the traffic as the scheduler's ``plan`` says."""
-        if plan.kind is TickKind.START or plan.kind is TickKind.RESET:
-            self._start(plan.kind is TickKind.RESET)
-            return
-        if plan.kind is TickKind.SKIP:
-            self.get_logger().warning(
-                f'{plan.skipped} steps ({plan.skipped * self.dt:.3f} s) skipped: the traffic '
-                'fell behind the clock by more than max_lag')
-        self._run_steps(plan.steps)
 
     def _start(self, clock_went_back: bool) -> None:
         """Start the traffic afresh: its first step at the scheduler's origin."""

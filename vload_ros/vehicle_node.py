@@ -20,7 +20,7 @@ import time
 
 from rcl_interfaces.msg import SetParametersResult
 
-from .core.clock import StepScheduler, TickKind
+from .core.clock import StepScheduler
 from .core.models import build_model
 from .core.road import per_track, PeriodicRoad, Road
 from .core.stepper import Stepper
@@ -211,20 +211,10 @@ class VehicleNode(TickedNode):
             return self._running() and sim is not None and now_ns - sim >= self._scheduler.dt_ns
 
     def _tick(self, now_ns: int) -> None:
-        if not self._running():
-            return
-        plan = self._scheduler.plan(now_ns)
-        if plan.kind is TickKind.START or plan.kind is TickKind.RESET:
-            self._restart(plan.kind is TickKind.RESET)
-            return
-        if plan.kind is TickKind.SKIP:
-            self.get_logger().warning(
-                f'{plan.skipped} steps ({plan.skipped * self.dt:.3f} s) skipped: the model fell '
-                'behind the clock by more than max_lag')
-        if plan.steps:
-            self._run_steps(plan.steps)
+        if self._running():
+            self._follow(self._scheduler.plan(now_ns), 'model')
 
-    def _restart(self, clock_went_back: bool) -> None:
+    def _start(self, clock_went_back: bool) -> None:
         # Every (re)start (first road, new road after a stop, backward clock jump) takes the
         # initial_state in force now: a runtime change of it applies here.
         initial_state = self._runtime.initial_state

@@ -6,13 +6,15 @@ lockstep with ``/clock`` under ``use_sim_time``), counts the rejected ``/clock``
 stops the ticks before the node is destroyed. A subclass provides ``_scheduler`` (its
 ``StepScheduler``), ``_lock``, ``_rejected_clocks`` and the three callbacks the tickers call:
 ``_on_tick(now_ns, target_ns) -> bool``, ``_grid_position() -> (origin_ns, sim_ns) | None`` and
-``_publish_diagnostics()``.
+``_publish_diagnostics()``. :meth:`TickedNode._follow` carries out a scheduler's plan with the
+subclass's ``_start(clock_went_back)`` and ``_run_steps(steps)``.
 """
 from __future__ import annotations
 
 from rclpy.node import Node
 
 from .ticker import LockstepTicker, RealTimeTicker
+from ..core.clock import TickKind
 
 
 class TickedNode(Node):
@@ -30,6 +32,18 @@ class TickedNode(Node):
             per_tick * self._scheduler.dt_ns, self._grid_position, self._on_tick,
             self._publish_diagnostics, self.get_logger(), self.context.ok,
             config.tick_cpu, config.tick_priority, config.cpu_dma_latency)
+
+    def _follow(self, plan, what: str) -> None:
+        """Start, restart or step as the scheduler's ``plan`` says (``what``: in the warning)."""
+        if plan.kind is TickKind.START or plan.kind is TickKind.RESET:
+            self._start(plan.kind is TickKind.RESET)
+            return
+        if plan.kind is TickKind.SKIP:
+            self.get_logger().warning(
+                f'{plan.skipped} steps ({plan.skipped * self._scheduler.dt_ns * 1e-9:.3f} s) '
+                f'skipped: the {what} fell behind the clock by more than max_lag')
+        if plan.steps:
+            self._run_steps(plan.steps)
 
     def destroy_node(self) -> None:
         """

@@ -12,10 +12,11 @@ layout. ``[S', U'] = [P; E] Z``, E the selector of U' in Z, so one product gives
 its guards (``fused_step``)::
 
     U'              = road input at the tyres at the next step    (one road lookup, all tyres)
-    [S', F, delta]  = [P; G [P; E]] @ [S, U, U', 1] + [0, S_w, S_w / k_w]   (one batched product)
+    [S', F, delta]  = [P; G [P; E] + [0, S_w, S_w / k_w] e_1] @ [S, U, U', 1]  (one batched product)
 
-the numbers the single vehicle's Stepper computes, as stacks: the padded rows and columns are
-zero, so a vehicle's own entries are sums of its own products (their order of summation
+(e_1 the constant column: the guards' offsets, the static shares and deflections, ride on
+Z's 1), the numbers the single vehicle's Stepper computes, as stacks: the padded rows and columns
+are zero, so a vehicle's own entries are sums of its own products (their order of summation
 differs from the Stepper's: agreement to rounding, ~1e-16 relative). Padded tyres (``real``
 False) stand at the front tyre's chainage, have no road input (the road is looked up at the
 tyres on the road only), carry no force and are never in contact.
@@ -72,16 +73,18 @@ def padded_step(model: VehicleModel, dt: float, n_cap: int, w_cap: int, mode: in
     return p
 
 
-def fused_step(p: np.ndarray, g: np.ndarray) -> np.ndarray:
+def fused_step(p: np.ndarray, g: np.ndarray, offset: np.ndarray) -> np.ndarray:
     """
-    Return [P; G [P; E]]: the padded step ``p`` and its guards ``g`` (``padded_guards``).
+    Return the padded step ``p`` with its guards ``g``, ``offset`` (``padded_guards``).
 
-    Acting on Z = [S, U, U', 1] it gives [S', F - S_w, delta - S_w / k_w] (E selects U').
+    Acting on Z = [S, U, U', 1] it gives [S', F, delta] (E selects U'; the offset rides on the
+    constant column).
     """
     c2 = p.shape[0]
     w2 = g.shape[0]
     guards = g[:, :c2] @ p
     guards[:, c2 + w2:c2 + 2 * w2] += g[:, c2:]
+    guards[:, -1] += offset
     return np.vstack([p, guards])
 
 
@@ -157,8 +160,12 @@ class GroupStepper:
         self._s = self._z[:, :c2]
         self._u = self._z[:, c2:c2 + 2 * w]
         self._u_next = self._z[:, c2 + 2 * w:c2 + 4 * w]
-        # [S', F - S_w, delta - S_w / k_w] of a step.
+        # [S', F, delta] of a step, and F > 0.
         self._out = np.empty((len(self._z), c2 + 2 * w))
+        self._s_end = self._out[:, :c2]
+        self._total = self._out[:, c2:c2 + w]
+        self._gap = self._out[:, c2 + w:]
+        self._positive = np.empty(self.real.shape, bool)
         rows, cols = np.nonzero(self.real)
         #: Flat positions of the tyres on the road in the (N, w) outputs, in vehicle order.
         self.tyre_index = rows * w + cols
@@ -224,7 +231,7 @@ class GroupStepper:
                '_last': np.array([[float(vehicle.last_step)]]),
                'ids': np.array([vehicle.vid], dtype=np.int64),
                '_mode': np.zeros(1, np.int64), '_air': np.zeros((1, cw), bool),
-               '_q': fused_step(padded_step(m, self.dt, self.n_dof, cw), g)[None],
+               '_q': fused_step(padded_step(m, self.dt, self.n_dof, cw), g, goff)[None],
                '_g': g[None], '_goff': goff[None]}
         for name, values in (('_offsets', m.wheel_offsets), ('y', tyre_y(vehicle))):
             row[name] = np.zeros((1, cw))
@@ -313,31 +320,29 @@ class GroupStepper:
 
     def advance(self, z: np.ndarray, slope: np.ndarray) -> None:
         """Finish the step: elevation z (m) and slope (-) of the road at ``chainages()``."""
-        cw, c2, zb, out = self.n_wheels, 2 * self.n_dof, self._z, self._out
+        zb = self._z
         # The road input [y, y'] of the tyres; y' = v dz_m/ds = (v sign) z'(sign s), exactly.
         zb.put(self._next_y, z)
         zb.put(self._next_yd, input_rate(slope, self._vs))
-        np.matmul(self._q, zb[..., None], out=out[..., None])
-        guards = out[:, c2:]
-        guards += self._goff
-        total = guards[:, :cw]
-        positive = total > 0.0
+        np.matmul(self._q, zb[..., None], out=self._out[..., None])
+        positive = np.greater(self._total, 0.0, out=self._positive)
         self.contact = positive & self._live
-        self.force = np.where(self.contact, total, 0.0)
-        rows = self._crossed(positive, guards[:, cw:]) if self.unilateral else _NONE
-        s_prev, u_prev = self._s[rows], self._u[rows]
-        self._s[...] = out[:, :c2]
+        self.force = np.where(self.contact, self._total, 0.0)
+        rows = self._crossed(positive) if self.unilateral else _NONE
+        if rows.size:
+            s_prev, u_prev = self._s[rows], self._u[rows]
+        self._s[...] = self._s_end
         self._u[...] = self._u_next
         for k, i in enumerate(rows):
             self._event_step(int(i), s_prev[k], u_prev[k])
 
-    def _crossed(self, positive: np.ndarray, gap: np.ndarray) -> np.ndarray:
+    def _crossed(self, positive: np.ndarray) -> np.ndarray:
         """Return the vehicles whose guard the step crossed (``ContactModel.distances``)."""
         # On the road: F_w <= 0 (a live tyre not in contact). In the air: delta_w > 0 and
         # F_w > 0 (only vehicles in the air).
         crossed = self._live ^ self.contact
         if self._air_rows.size:
-            crossed |= self._air & positive & (gap > 0.0)
+            crossed |= self._air & positive & (self._gap > 0.0)
         if not np.count_nonzero(crossed):
             return _NONE
         return np.flatnonzero(crossed.any(axis=1))
@@ -363,7 +368,7 @@ class GroupStepper:
         if q is None:
             q = steps[mode] = fused_step(
                 padded_step(v.model, self.dt, self.n_dof, self.n_wheels, mode,
-                            self._stepper(i).contact_model), self._g[i])
+                            self._stepper(i).contact_model), self._g[i], self._goff[i])
         self._q[i] = q
         self._mode[i] = mode
         self._air[i] = air = self._mode_air[mode]

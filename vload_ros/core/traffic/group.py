@@ -12,7 +12,7 @@ layout. ``[S', U'] = [P; E] Z``, E the selector of U' in Z, so one product gives
 its guards (``fused_step``)::
 
     U'              = road input at the tyres at the next step    (one road lookup, all tyres)
-    [S', F, delta]  = [P; G [P; E] + [0, S_w, S_w / k_w] e_1] @ [S, U, U', 1]  (one batched product)
+    [S', F, delta]  = [P; G [P; E] + [S_w, S_w / k_w] e_1] @ [S, U, U', 1]   (one batched product)
 
 (e_1 the constant column: the guards' offsets, the static shares and deflections, ride on
 Z's 1), the numbers the single vehicle's Stepper computes, as stacks: the padded rows and columns

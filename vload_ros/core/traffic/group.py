@@ -147,6 +147,8 @@ class GroupStepper:
         self._steps: dict[int, dict[int, np.ndarray]] = {}
         # Row m: the airborne tyres of contact mode m (bit w set: tyre w in the air).
         self._mode_air = (np.arange(1 << w)[:, None] >> np.arange(w)) & 1 == 1
+        # Per tyre count: the columns of a vehicle's [y, y'] in the padded [y, y'].
+        self._tyre_cols = [_tyre_columns(k, w) for k in range(w + 1)]
         self.events = 0
         self.lift_off_events = 0
         #: Changes with every add and remove (consumers cache the tyre layout by it).
@@ -258,7 +260,7 @@ class GroupStepper:
             # A tyre the start already unloads: the Stepper's own rule decides its mode.
             i = len(self.vehicles) - 1
             stepper = self._stepper(i)
-            self._set_mode(i, stepper.mode)
+            self._set_mode(i, stepper.mode, 0)
             self._read_back(i, stepper)
 
     def remove(self, keep: np.ndarray) -> list[VehicleInstance]:
@@ -358,9 +360,9 @@ class GroupStepper:
             self._steppers[v.vid] = stepper
         return stepper
 
-    def _set_mode(self, i: int, mode: int) -> None:
-        """Put vehicle ``i`` in contact ``mode``: its step matrix and airborne tyres."""
-        if mode == self._mode[i]:
+    def _set_mode(self, i: int, mode: int, old: int) -> None:
+        """Put vehicle ``i`` from contact mode ``old`` in ``mode``: its step matrix, tyres."""
+        if mode == old:
             return
         v = self.vehicles[i]
         steps = self._steps[v.vid]
@@ -373,21 +375,23 @@ class GroupStepper:
         self._mode[i] = mode
         self._air[i] = air = self._mode_air[mode]
         np.greater(self.real[i], air, out=self._live[i])        # real and not in the air
-        self._air_rows = self._mode.nonzero()[0]
+        if not (mode and old):
+            self._air_rows = self._mode.nonzero()[0]
 
     def _event_step(self, i: int, s_prev: np.ndarray, u_prev: np.ndarray) -> None:
         """Step ``i`` from ``s_prev``, input ``u_prev``, on its own Stepper (exact events)."""
         stepper = self._stepper(i)
-        m, cw = self.vehicles[i].model, self.n_wheels
-        n2, w = 2 * m.n_dof, m.n_wheels
+        m = stepper.model
+        n2, tyres = 2 * m.n_dof, self._tyre_cols[m.n_wheels]
         # The group's own step: the road input at both ends and the end state in the mode.
-        tyres = _tyre_columns(w, cw)
-        events = stepper.step_from(s_prev[:n2], int(self._j[i, 0]) - 1, int(self._mode[i]),
+        mode = int(self._mode[i])
+        events = stepper.step_from(s_prev[:n2], int(self._j[i, 0]) - 1, mode,
                                    u_prev[tyres], self._u_next[i, tyres], self._s[i, :n2])
         self.events += 1
-        self.lift_off_events += sum(e.kind == 'lift-off' for e in events)
+        for e in events:
+            self.lift_off_events += e.kind == 'lift-off'
         self._s[i, :n2] = stepper.state
-        self._set_mode(i, stepper.mode)
+        self._set_mode(i, stepper.mode, mode)
         self._read_back(i, stepper)
 
     def _read_back(self, i: int, stepper: Stepper) -> None:

@@ -176,6 +176,10 @@ class GroupStepper:
         self._next_y = self._y_index + 2 * w
         self._next_yd = self._y_index + 3 * w
         self._vs = (self._speed * self._sign)[rows, 0]
+        # Per tyre slot, flat: the constants of its chainage (``_road_x``).
+        self._slot_start, self._slot_speed, self._slot_sign = (
+            np.repeat(a[:, 0], w) for a in (self._start, self._speed, self._sign))
+        self._slot_offset = self._offsets.ravel()
         self._live = self.real & ~self._air
         self._air_rows = np.flatnonzero(self._mode)
 
@@ -290,15 +294,21 @@ class GroupStepper:
         with the road's elevation and slope there finishes the step (``step`` does both;
         ``TrafficSim`` looks the road up once for everything in between).
         """
+        x = self._road_x(1)
         self._j += 1.0
-        self._road_x(self._j, out=self.x)
-        return self.x.take(self.tyre_index)
+        self.x[...] = x.reshape(self.x.shape)
+        return x.take(self.tyre_index, axis=1)[0]
 
-    def _road_x(self, j: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """Road chainage of every tyre slot at local step(s) ``j`` (N, 1) or (k, N, 1), m."""
+    def _road_x(self, k: int) -> np.ndarray:
+        """Road chainage (k, N w) of every tyre slot at each of the next ``k`` steps, m."""
         # Travel chainages as the Stepper computes them: start + v (j dt), + offset per tyre.
-        front = self._start + self._speed * (j * self.dt)
-        return np.multiply(front + self._offsets, self._sign, out=out)
+        x = np.repeat(self._j[:, 0], self.n_wheels) + np.arange(1.0, k + 1.0)[:, None]
+        x *= self.dt
+        x *= self._slot_speed
+        x += self._slot_start
+        x += self._slot_offset
+        x *= self._slot_sign
+        return x
 
     def steps_to_exit(self) -> int:
         """Return the steps that all vehicles still take before one is at its last step."""
@@ -311,13 +321,13 @@ class GroupStepper:
         The numbers of ``chainages()`` at each of those steps; ``advance_ahead`` takes them in
         order, with no vehicle added or removed in between.
         """
-        self._x_ahead = self._road_x(self._j + np.arange(1.0, k + 1.0)[:, None, None])
-        return self._x_ahead.reshape(k, -1).take(self.tyre_index, axis=1)
+        self._x_ahead = self._road_x(k)
+        return self._x_ahead.take(self.tyre_index, axis=1)
 
     def advance_ahead(self, m: int, z: np.ndarray, slope: np.ndarray) -> None:
         """Take step ``m`` (0, 1, ...) of ``chainages_ahead``: the road's z and slope there."""
         self._j += 1.0
-        self.x[...] = self._x_ahead[m]
+        self.x[...] = self._x_ahead[m].reshape(self.x.shape)
         self.advance(z, slope)
 
     def advance(self, z: np.ndarray, slope: np.ndarray) -> None:

@@ -72,8 +72,9 @@ from .models import VehicleModel
 EVENT_TOL = 1e-12
 #: Most contact events located within one step (a Zeno-like sequence is cut there).
 MAX_EVENTS_PER_STEP = 32
-#: Largest rho = h ||A_s||_1 (the scaled A) of one series sub-step.
-_SERIES_NORM_LIMIT = 0.5
+#: Largest rho = h ||A_s||_1 (the scaled A) of one series sub-step. One series sums faster than
+#: two pieces of it; at rho <= 1 no term exceeds 1, so its rounding stays that of a few terms.
+_SERIES_NORM_LIMIT = 1.0
 _INV_FACTORIAL = [1.0 / math.factorial(k) for k in range(70)]
 
 
@@ -101,7 +102,7 @@ _FORCING_D = np.array([[[(j + 1) * c for c in _HERMITE_ALPHA[j + 1]],
                         [(j + 1) * c for c in _HERMITE_BETA[j + 1]], [0.0] * 4]
                        for j in range(4)])
 #: Longest sub-step integrated in pieces (in series lengths); beyond it one expm.
-_MAX_PIECES = 4
+_MAX_PIECES = 2
 
 
 def _forcing_terms(b: np.ndarray, f: np.ndarray) -> np.ndarray:

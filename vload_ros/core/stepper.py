@@ -368,9 +368,9 @@ class Stepper:
                     self._u[:] = self._u_next
                     self.step_count += 1
                     return
-                self._step_events(self._next_state)
+                self._step_events(self._state, self._u, self._u_next, self._next_state)
             else:
-                self._step_events(None)
+                self._step_events(self._state, self._u, self._u_next, None)
         else:
             self._u[:] = self._u_next
         self.step_count += 1
@@ -386,16 +386,14 @@ class Stepper:
         from there; counters are kept. Returns the events of the step (also recorded).
         """
         self.step_count = step
-        self._state[:] = state
         self._mode = mode
-        self._u[:] = u_start
-        self._u_next[:] = u_next
-        events = self._step_events(s_end)
+        events = self._step_events(state, u_start, u_next, s_end)
         self.step_count += 1
         return events
 
-    def _step_events(self, s_end) -> list[ContactEvent]:
-        """Take the step from the current state with contact events (``ContactModel.advance``)."""
+    def _step_events(self, s0: np.ndarray, u0: np.ndarray, u1: np.ndarray,
+                     s_end) -> list[ContactEvent]:
+        """Take the current step from s0, input u0 -> u1, with contact events (``advance``)."""
         front = self._front_x(self.step_count)
         speed, w2 = self._speed, self._u.shape[0]
 
@@ -404,12 +402,12 @@ class Stepper:
             self._eval_road(u, front + speed * tau)
             return u
 
-        # advance reads the buffers and returns new arrays (or s_end): no copies needed.
+        # advance reads its inputs and returns new arrays (or s_end): no copies needed.
         s1, mode, events = self.contact_model.advance(
-            self._mode, self.dt, self._state, self._u, self._u_next, road_at, t0=self.t,
-            s_end=s_end, tol=self.event_tol)
+            self._mode, self.dt, s0, u0, u1, road_at, t0=self.t, s_end=s_end,
+            tol=self.event_tol)
         self._state[:] = s1
-        self._u[:] = self._u_next
+        self._u[:] = u1
         self._mode = mode
         for event in events:
             self._record(event)

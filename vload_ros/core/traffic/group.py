@@ -321,13 +321,14 @@ class GroupStepper:
         The numbers of ``chainages()`` at each of those steps; ``advance_ahead`` takes them in
         order, with no vehicle added or removed in between.
         """
-        self._x_ahead = self._road_x(k)
-        return self._x_ahead.take(self.tyre_index, axis=1)
+        x = self._road_x(k)
+        self._x_ahead = x.reshape((k,) + self.x.shape)
+        return x.take(self.tyre_index, axis=1)
 
     def advance_ahead(self, m: int, z: np.ndarray, slope: np.ndarray) -> None:
         """Take step ``m`` (0, 1, ...) of ``chainages_ahead``: the road's z and slope there."""
         self._j += 1.0
-        self.x[...] = self._x_ahead[m].reshape(self.x.shape)
+        self.x[...] = self._x_ahead[m]
         self.advance(z, slope)
 
     def advance(self, z: np.ndarray, slope: np.ndarray) -> None:

@@ -139,7 +139,8 @@ class TrafficSim:
                 self.entered, self.left = [], []
                 group.advance_ahead(m, z[m], slope[m])
                 self.step_count += 1
-                self._admit()
+                if m == k - 1:
+                    self._admit()       # no vehicle enters before the last of them
                 steps -= 1
                 yield
 

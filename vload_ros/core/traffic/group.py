@@ -296,7 +296,7 @@ class GroupStepper:
         """
         x = self._road_x(1)
         self._j += 1.0
-        self.x[...] = x.reshape(self.x.shape)
+        self.x = x.reshape(self.x.shape)
         return x.take(self.tyre_index, axis=1)[0]
 
     def _road_x(self, k: int) -> np.ndarray:
@@ -326,17 +326,27 @@ class GroupStepper:
         return x.take(self.tyre_index, axis=1)
 
     def advance_ahead(self, m: int, z: np.ndarray, slope: np.ndarray) -> None:
-        """Take step ``m`` (0, 1, ...) of ``chainages_ahead``: the road's z and slope there."""
+        """
+        Take step ``m`` (0, 1, ...) of ``chainages_ahead``.
+
+        ``z`` (m) and ``slope`` (-): the road's elevation and slope (k, n) at all k of them.
+        """
+        if m == 0:
+            self._rate_ahead = input_rate(slope, self._vs)
         self._j += 1.0
-        self.x[...] = self._x_ahead[m]
-        self.advance(z, slope)
+        self.x = self._x_ahead[m]
+        self._finish(z[m], self._rate_ahead[m])
 
     def advance(self, z: np.ndarray, slope: np.ndarray) -> None:
         """Finish the step: elevation z (m) and slope (-) of the road at ``chainages()``."""
+        self._finish(z, input_rate(slope, self._vs))
+
+    def _finish(self, z: np.ndarray, rate: np.ndarray) -> None:
+        """Take the step to the road input z (m), rate (m/s) at the tyres' next chainages."""
         zb = self._z
         # The road input [y, y'] of the tyres; y' = v dz_m/ds = (v sign) z'(sign s), exactly.
         zb.put(self._next_y, z)
-        zb.put(self._next_yd, input_rate(slope, self._vs))
+        zb.put(self._next_yd, rate)
         np.matmul(self._q, zb[..., None], out=self._out[..., None])
         positive = np.greater(self._total, 0.0, out=self._positive)
         self.contact = positive & self._live

@@ -137,7 +137,7 @@ class TrafficSim:
             z, slope = self.road.elevation_slope(group.chainages_ahead(k))
             for m in range(k):
                 self.entered, self.left = [], []
-                group.advance_ahead(m, z[m], slope[m])
+                group.advance_ahead(m, z, slope)
                 self.step_count += 1
                 if m == k - 1:
                     self._admit()       # no vehicle enters before the last of them

@@ -9,14 +9,14 @@ each vehicle's step matrix ``P_i = [Phi_m, Gamma_m, gamma_f,m]`` of its current 
 makes them differ) and its guard map ``G_i = [F_i; D_i]`` (``ContactModel.guard_map``: the tyre
 forces F_w and the spring compressions delta_w, linear in [S', U']), embedded in the padded
 layout. ``[S', U'] = [P; E] Z``, E the selector of U' in Z, so one product gives the step and
-its guards (``fused_step``)::
+its tyre forces (``fused_step``)::
 
-    U'              = road input at the tyres at the next step    (one road lookup, all tyres)
-    [S', F, delta]  = [P; G [P; E] + [S_w, S_w / k_w] e_1] @ [S, U, U', 1]   (one batched product)
+    U'       = road input at the tyres at the next step         (one road lookup, all tyres)
+    [S', F]  = [P; F_i [P; E] + S_w e_1] @ [S, U, U', 1]         (one batched product)
+    delta    = D_i [S', U'] + S_w / k_w                          (where a tyre in the air has F > 0)
 
-(e_1 the constant column: the guards' offsets, the static shares and deflections, ride on
-Z's 1), the numbers the single vehicle's Stepper computes, as stacks: the padded rows and columns
-are zero, so a vehicle's own entries are sums of its own products (their order of summation
+(e_1 the constant column: the static shares ride on Z's 1), the numbers the single vehicle's
+Stepper computes, as stacks: the padded rows and columns are zero, so a vehicle's own entries are sums of its own products (their order of summation
 differs from the Stepper's: agreement to rounding, ~1e-16 relative). Padded tyres (``real``
 False) stand at the front tyre's chainage, have no road input (the road is looked up at the
 tyres on the road only), carry no force and are never in contact.
@@ -75,17 +75,18 @@ def padded_step(model: VehicleModel, dt: float, n_cap: int, w_cap: int, mode: in
 
 def fused_step(p: np.ndarray, g: np.ndarray, offset: np.ndarray) -> np.ndarray:
     """
-    Return the padded step ``p`` with its guards ``g``, ``offset`` (``padded_guards``).
+    Return the padded step ``p`` with its tyre forces: rows F of ``g``, ``offset``.
 
-    Acting on Z = [S, U, U', 1] it gives [S', F, delta] (E selects U'; the offset rides on the
-    constant column).
+    (G, offset from ``padded_guards``.) Acting on Z = [S, U, U', 1] it gives [S', F] (E selects
+    U'; the static shares ride on the constant column). The spring compressions are left out:
+    only a tyre in the air needs them, and only once its force is positive (``_gaps``).
     """
-    c2 = p.shape[0]
-    w2 = g.shape[0]
-    guards = g[:, :c2] @ p
-    guards[:, c2 + w2:c2 + 2 * w2] += g[:, c2:]
-    guards[:, -1] += offset
-    return np.vstack([p, guards])
+    c2, w2 = p.shape[0], g.shape[0]
+    w = w2 // 2
+    force = g[:w, :c2] @ p
+    force[:, c2 + w2:c2 + 2 * w2] += g[:w, c2:]
+    force[:, -1] += offset[:w]
+    return np.vstack([p, force])
 
 
 def padded_guards(model: VehicleModel, n_cap: int, w_cap: int) -> tuple:
@@ -132,7 +133,7 @@ class GroupStepper:
         c2, w = 2 * self.n_dof, self.n_wheels
         self.vehicles: list[VehicleInstance] = []
         self._z = np.zeros((0, c2 + 4 * w + 1))
-        self._q = np.zeros((0, c2 + 2 * w, c2 + 4 * w + 1))
+        self._q = np.zeros((0, c2 + w, c2 + 4 * w + 1))
         self._g = np.zeros((0, 2 * w, c2 + 2 * w))
         self._goff = np.zeros((0, 2 * w))
         for name in ('_offsets', 'force', 'x', 'y'):
@@ -162,11 +163,10 @@ class GroupStepper:
         self._s = self._z[:, :c2]
         self._u = self._z[:, c2:c2 + 2 * w]
         self._u_next = self._z[:, c2 + 2 * w:c2 + 4 * w]
-        # [S', F, delta] of a step, and F > 0.
-        self._out = np.empty((len(self._z), c2 + 2 * w))
+        # [S', F] of a step, and F > 0.
+        self._out = np.empty((len(self._z), c2 + w))
         self._s_end = self._out[:, :c2]
-        self._total = self._out[:, c2:c2 + w]
-        self._gap = self._out[:, c2 + w:]
+        self._total = self._out[:, c2:]
         self._positive = np.empty(self.real.shape, bool)
         rows, cols = np.nonzero(self.real)
         #: Flat positions of the tyres on the road in the (N, w) outputs, in vehicle order.
@@ -365,10 +365,19 @@ class GroupStepper:
         # F_w > 0 (only vehicles in the air).
         crossed = self._live ^ self.contact
         if self._air_rows.size:
-            crossed |= self._air & positive & (self._gap > 0.0)
+            landing = self._air & positive
+            if np.count_nonzero(landing):
+                rows = np.flatnonzero(landing.any(axis=1))
+                crossed[rows] |= landing[rows] & (self._gaps(rows) > 0.0)
         if not np.count_nonzero(crossed):
             return _NONE
         return np.flatnonzero(crossed.any(axis=1))
+
+    def _gaps(self, rows: np.ndarray) -> np.ndarray:
+        """Spring compressions delta (m) of the vehicles ``rows`` at the step's end (S', U')."""
+        cw = self.n_wheels
+        end = np.concatenate([self._s_end[rows], self._u_next[rows]], axis=1)
+        return np.matmul(self._g[rows, cw:], end[..., None])[..., 0] + self._goff[rows, cw:]
 
     def _stepper(self, i: int) -> Stepper:
         v = self.vehicles[i]

@@ -11,15 +11,16 @@ forces F_w and the spring compressions delta_w, linear in [S', U']), embedded in
 layout. ``[S', U'] = [P; E] Z``, E the selector of U' in Z, so one product gives the step and
 its tyre forces (``fused_step``)::
 
-    U'       = road input at the tyres at the next step         (one road lookup, all tyres)
-    [S', F]  = [P; F_i [P; E] + S_w e_1] @ [S, U, U', 1]         (one batched product)
-    delta    = D_i [S', U'] + S_w / k_w                          (where a tyre in the air has F > 0)
+    U'       = road input at the tyres at the next step    (one road lookup, all tyres)
+    [S', F]  = [P; F_i [P; E] + S_w e_1] @ [S, U, U', 1]    (one batched product)
+    delta    = D_i [S', U'] + S_w / k_w                     (where a tyre in the air has F > 0)
 
 (e_1 the constant column: the static shares ride on Z's 1), the numbers the single vehicle's
-Stepper computes, as stacks: the padded rows and columns are zero, so a vehicle's own entries are sums of its own products (their order of summation
-differs from the Stepper's: agreement to rounding, ~1e-16 relative). Padded tyres (``real``
-False) stand at the front tyre's chainage, have no road input (the road is looked up at the
-tyres on the road only), carry no force and are never in contact.
+Stepper computes, as stacks: the padded rows and columns are zero, so a vehicle's own entries
+are sums of its own products (their order of summation differs from the Stepper's: agreement
+to rounding, ~1e-16 relative). Padded tyres (``real`` False) stand at the front tyre's
+chainage, have no road input (the road is looked up at the tyres on the road only), carry no
+force and are never in contact.
 
 Lift-off stays exact. A vehicle in the air (mode m != 0) steps in the group with mode m's exact
 step as long as no tyre crosses its guard in the step; the guards are checked at the step's end

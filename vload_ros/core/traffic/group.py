@@ -9,16 +9,18 @@ each vehicle's step matrix ``P_i = [Phi_m, Gamma_m, gamma_f,m]`` of its current 
 makes them differ) and its guard map ``G_i = [F_i; D_i]`` (``ContactModel.guard_map``: the tyre
 forces F_w and the spring compressions delta_w, linear in [S', U']), embedded in the padded
 layout. ``[S', U'] = [P; E] Z``, E the selector of U' in Z, so one product gives the step and
-its guards (``fused_step``)::
+its tyre forces (``fused_step``)::
 
-    U'              = road input at the tyres at the next step    (one road lookup, all tyres)
-    [S', F, delta]  = [P; G [P; E]] @ [S, U, U', 1] + [0, S_w, S_w / k_w]   (one batched product)
+    U'       = road input at the tyres at the next step    (one road lookup, all tyres)
+    [S', F]  = [P; F_i [P; E] + S_w e_1] @ [S, U, U', 1]    (one batched product)
+    delta    = D_i [S', U'] + S_w / k_w                     (where a tyre in the air has F > 0)
 
-the numbers the single vehicle's Stepper computes, as stacks: the padded rows and columns are
-zero, so a vehicle's own entries are sums of its own products (their order of summation
-differs from the Stepper's: agreement to rounding, ~1e-16 relative). Padded tyres (``real``
-False) stand at the front tyre's chainage, have no road input (the road is looked up at the
-tyres on the road only), carry no force and are never in contact.
+(e_1 the constant column: the static shares ride on Z's 1), the numbers the single vehicle's
+Stepper computes, as stacks: the padded rows and columns are zero, so a vehicle's own entries
+are sums of its own products (their order of summation differs from the Stepper's: agreement
+to rounding, ~1e-16 relative). Padded tyres (``real`` False) stand at the front tyre's
+chainage, have no road input (the road is looked up at the tyres on the road only), carry no
+force and are never in contact.
 
 Lift-off stays exact. A vehicle in the air (mode m != 0) steps in the group with mode m's exact
 step as long as no tyre crosses its guard in the step; the guards are checked at the step's end
@@ -72,17 +74,20 @@ def padded_step(model: VehicleModel, dt: float, n_cap: int, w_cap: int, mode: in
     return p
 
 
-def fused_step(p: np.ndarray, g: np.ndarray) -> np.ndarray:
+def fused_step(p: np.ndarray, g: np.ndarray, offset: np.ndarray) -> np.ndarray:
     """
-    Return [P; G [P; E]]: the padded step ``p`` and its guards ``g`` (``padded_guards``).
+    Return the padded step ``p`` with its tyre forces: rows F of ``g``, ``offset``.
 
-    Acting on Z = [S, U, U', 1] it gives [S', F - S_w, delta - S_w / k_w] (E selects U').
+    (G, offset from ``padded_guards``.) Acting on Z = [S, U, U', 1] it gives [S', F] (E selects
+    U'; the static shares ride on the constant column). The spring compressions are left out:
+    only a tyre in the air needs them, and only once its force is positive (``_gaps``).
     """
-    c2 = p.shape[0]
-    w2 = g.shape[0]
-    guards = g[:, :c2] @ p
-    guards[:, c2 + w2:c2 + 2 * w2] += g[:, c2:]
-    return np.vstack([p, guards])
+    c2, w2 = p.shape[0], g.shape[0]
+    w = w2 // 2
+    force = g[:w, :c2] @ p
+    force[:, c2 + w2:c2 + 2 * w2] += g[:w, c2:]
+    force[:, -1] += offset[:w]
+    return np.vstack([p, force])
 
 
 def padded_guards(model: VehicleModel, n_cap: int, w_cap: int) -> tuple:
@@ -129,7 +134,7 @@ class GroupStepper:
         c2, w = 2 * self.n_dof, self.n_wheels
         self.vehicles: list[VehicleInstance] = []
         self._z = np.zeros((0, c2 + 4 * w + 1))
-        self._q = np.zeros((0, c2 + 2 * w, c2 + 4 * w + 1))
+        self._q = np.zeros((0, c2 + w, c2 + 4 * w + 1))
         self._g = np.zeros((0, 2 * w, c2 + 2 * w))
         self._goff = np.zeros((0, 2 * w))
         for name in ('_offsets', 'force', 'x', 'y'):
@@ -144,6 +149,8 @@ class GroupStepper:
         self._steps: dict[int, dict[int, np.ndarray]] = {}
         # Row m: the airborne tyres of contact mode m (bit w set: tyre w in the air).
         self._mode_air = (np.arange(1 << w)[:, None] >> np.arange(w)) & 1 == 1
+        # Per tyre count: the columns of a vehicle's [y, y'] in the padded [y, y'].
+        self._tyre_cols = [_tyre_columns(k, w) for k in range(w + 1)]
         self.events = 0
         self.lift_off_events = 0
         #: Changes with every add and remove (consumers cache the tyre layout by it).
@@ -157,8 +164,11 @@ class GroupStepper:
         self._s = self._z[:, :c2]
         self._u = self._z[:, c2:c2 + 2 * w]
         self._u_next = self._z[:, c2 + 2 * w:c2 + 4 * w]
-        # [S', F - S_w, delta - S_w / k_w] of a step.
-        self._out = np.empty((len(self._z), c2 + 2 * w))
+        # [S', F] of a step, and F > 0.
+        self._out = np.empty((len(self._z), c2 + w))
+        self._s_end = self._out[:, :c2]
+        self._total = self._out[:, c2:]
+        self._positive = np.empty(self.real.shape, bool)
         rows, cols = np.nonzero(self.real)
         #: Flat positions of the tyres on the road in the (N, w) outputs, in vehicle order.
         self.tyre_index = rows * w + cols
@@ -167,6 +177,10 @@ class GroupStepper:
         self._next_y = self._y_index + 2 * w
         self._next_yd = self._y_index + 3 * w
         self._vs = (self._speed * self._sign)[rows, 0]
+        # Per tyre slot, flat: the constants of its chainage (``_road_x``).
+        self._slot_start, self._slot_speed, self._slot_sign = (
+            np.repeat(a[:, 0], w) for a in (self._start, self._speed, self._sign))
+        self._slot_offset = self._offsets.ravel()
         self._live = self.real & ~self._air
         self._air_rows = np.flatnonzero(self._mode)
 
@@ -224,7 +238,7 @@ class GroupStepper:
                '_last': np.array([[float(vehicle.last_step)]]),
                'ids': np.array([vehicle.vid], dtype=np.int64),
                '_mode': np.zeros(1, np.int64), '_air': np.zeros((1, cw), bool),
-               '_q': fused_step(padded_step(m, self.dt, self.n_dof, cw), g)[None],
+               '_q': fused_step(padded_step(m, self.dt, self.n_dof, cw), g, goff)[None],
                '_g': g[None], '_goff': goff[None]}
         for name, values in (('_offsets', m.wheel_offsets), ('y', tyre_y(vehicle))):
             row[name] = np.zeros((1, cw))
@@ -251,7 +265,7 @@ class GroupStepper:
             # A tyre the start already unloads: the Stepper's own rule decides its mode.
             i = len(self.vehicles) - 1
             stepper = self._stepper(i)
-            self._set_mode(i, stepper.mode)
+            self._set_mode(i, stepper.mode, 0)
             self._read_back(i, stepper)
 
     def remove(self, keep: np.ndarray) -> list[VehicleInstance]:
@@ -281,15 +295,21 @@ class GroupStepper:
         with the road's elevation and slope there finishes the step (``step`` does both;
         ``TrafficSim`` looks the road up once for everything in between).
         """
+        x = self._road_x(1)
         self._j += 1.0
-        self._road_x(self._j, out=self.x)
-        return self.x.take(self.tyre_index)
+        self.x = x.reshape(self.x.shape)
+        return x.take(self.tyre_index, axis=1)[0]
 
-    def _road_x(self, j: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """Road chainage of every tyre slot at local step(s) ``j`` (N, 1) or (k, N, 1), m."""
+    def _road_x(self, k: int) -> np.ndarray:
+        """Road chainage (k, N w) of every tyre slot at each of the next ``k`` steps, m."""
         # Travel chainages as the Stepper computes them: start + v (j dt), + offset per tyre.
-        front = self._start + self._speed * (j * self.dt)
-        return np.multiply(front + self._offsets, self._sign, out=out)
+        x = np.repeat(self._j[:, 0], self.n_wheels) + np.arange(1.0, k + 1.0)[:, None]
+        x *= self.dt
+        x *= self._slot_speed
+        x += self._slot_start
+        x += self._slot_offset
+        x *= self._slot_sign
+        return x
 
     def steps_to_exit(self) -> int:
         """Return the steps that all vehicles still take before one is at its last step."""
@@ -302,45 +322,63 @@ class GroupStepper:
         The numbers of ``chainages()`` at each of those steps; ``advance_ahead`` takes them in
         order, with no vehicle added or removed in between.
         """
-        self._x_ahead = self._road_x(self._j + np.arange(1.0, k + 1.0)[:, None, None])
-        return self._x_ahead.reshape(k, -1).take(self.tyre_index, axis=1)
+        x = self._road_x(k)
+        self._x_ahead = x.reshape((k,) + self.x.shape)
+        return x.take(self.tyre_index, axis=1)
 
     def advance_ahead(self, m: int, z: np.ndarray, slope: np.ndarray) -> None:
-        """Take step ``m`` (0, 1, ...) of ``chainages_ahead``: the road's z and slope there."""
+        """
+        Take step ``m`` (0, 1, ...) of ``chainages_ahead``.
+
+        ``z`` (m) and ``slope`` (-): the road's elevation and slope (k, n) at all k of them.
+        """
+        if m == 0:
+            self._rate_ahead = input_rate(slope, self._vs)
         self._j += 1.0
-        self.x[...] = self._x_ahead[m]
-        self.advance(z, slope)
+        self.x = self._x_ahead[m]
+        self._finish(z[m], self._rate_ahead[m])
 
     def advance(self, z: np.ndarray, slope: np.ndarray) -> None:
         """Finish the step: elevation z (m) and slope (-) of the road at ``chainages()``."""
-        cw, c2, zb, out = self.n_wheels, 2 * self.n_dof, self._z, self._out
+        self._finish(z, input_rate(slope, self._vs))
+
+    def _finish(self, z: np.ndarray, rate: np.ndarray) -> None:
+        """Take the step to the road input z (m), rate (m/s) at the tyres' next chainages."""
+        zb = self._z
         # The road input [y, y'] of the tyres; y' = v dz_m/ds = (v sign) z'(sign s), exactly.
         zb.put(self._next_y, z)
-        zb.put(self._next_yd, input_rate(slope, self._vs))
-        np.matmul(self._q, zb[..., None], out=out[..., None])
-        guards = out[:, c2:]
-        guards += self._goff
-        total = guards[:, :cw]
-        positive = total > 0.0
+        zb.put(self._next_yd, rate)
+        np.matmul(self._q, zb[..., None], out=self._out[..., None])
+        positive = np.greater(self._total, 0.0, out=self._positive)
         self.contact = positive & self._live
-        self.force = np.where(self.contact, total, 0.0)
-        rows = self._crossed(positive, guards[:, cw:]) if self.unilateral else _NONE
-        s_prev, u_prev = self._s[rows], self._u[rows]
-        self._s[...] = out[:, :c2]
+        self.force = np.where(self.contact, self._total, 0.0)
+        rows = self._crossed(positive) if self.unilateral else _NONE
+        if rows.size:
+            s_prev, u_prev = self._s[rows], self._u[rows]
+        self._s[...] = self._s_end
         self._u[...] = self._u_next
         for k, i in enumerate(rows):
             self._event_step(int(i), s_prev[k], u_prev[k])
 
-    def _crossed(self, positive: np.ndarray, gap: np.ndarray) -> np.ndarray:
+    def _crossed(self, positive: np.ndarray) -> np.ndarray:
         """Return the vehicles whose guard the step crossed (``ContactModel.distances``)."""
         # On the road: F_w <= 0 (a live tyre not in contact). In the air: delta_w > 0 and
         # F_w > 0 (only vehicles in the air).
         crossed = self._live ^ self.contact
         if self._air_rows.size:
-            crossed |= self._air & positive & (gap > 0.0)
+            landing = self._air & positive
+            if np.count_nonzero(landing):
+                rows = np.flatnonzero(landing.any(axis=1))
+                crossed[rows] |= landing[rows] & (self._gaps(rows) > 0.0)
         if not np.count_nonzero(crossed):
             return _NONE
         return np.flatnonzero(crossed.any(axis=1))
+
+    def _gaps(self, rows: np.ndarray) -> np.ndarray:
+        """Spring compressions delta (m) of the vehicles ``rows`` at the step's end (S', U')."""
+        cw = self.n_wheels
+        end = np.concatenate([self._s_end[rows], self._u_next[rows]], axis=1)
+        return np.matmul(self._g[rows, cw:], end[..., None])[..., 0] + self._goff[rows, cw:]
 
     def _stepper(self, i: int) -> Stepper:
         v = self.vehicles[i]
@@ -353,9 +391,9 @@ class GroupStepper:
             self._steppers[v.vid] = stepper
         return stepper
 
-    def _set_mode(self, i: int, mode: int) -> None:
-        """Put vehicle ``i`` in contact ``mode``: its step matrix and airborne tyres."""
-        if mode == self._mode[i]:
+    def _set_mode(self, i: int, mode: int, old: int) -> None:
+        """Put vehicle ``i`` from contact mode ``old`` in ``mode``: its step matrix, tyres."""
+        if mode == old:
             return
         v = self.vehicles[i]
         steps = self._steps[v.vid]
@@ -363,26 +401,28 @@ class GroupStepper:
         if q is None:
             q = steps[mode] = fused_step(
                 padded_step(v.model, self.dt, self.n_dof, self.n_wheels, mode,
-                            self._stepper(i).contact_model), self._g[i])
+                            self._stepper(i).contact_model), self._g[i], self._goff[i])
         self._q[i] = q
         self._mode[i] = mode
         self._air[i] = air = self._mode_air[mode]
         np.greater(self.real[i], air, out=self._live[i])        # real and not in the air
-        self._air_rows = self._mode.nonzero()[0]
+        if not (mode and old):
+            self._air_rows = self._mode.nonzero()[0]
 
     def _event_step(self, i: int, s_prev: np.ndarray, u_prev: np.ndarray) -> None:
         """Step ``i`` from ``s_prev``, input ``u_prev``, on its own Stepper (exact events)."""
         stepper = self._stepper(i)
-        m, cw = self.vehicles[i].model, self.n_wheels
-        n2, w = 2 * m.n_dof, m.n_wheels
+        m = stepper.model
+        n2, tyres = 2 * m.n_dof, self._tyre_cols[m.n_wheels]
         # The group's own step: the road input at both ends and the end state in the mode.
-        tyres = _tyre_columns(w, cw)
-        events = stepper.step_from(s_prev[:n2], int(self._j[i, 0]) - 1, int(self._mode[i]),
+        mode = int(self._mode[i])
+        events = stepper.step_from(s_prev[:n2], int(self._j[i, 0]) - 1, mode,
                                    u_prev[tyres], self._u_next[i, tyres], self._s[i, :n2])
         self.events += 1
-        self.lift_off_events += sum(e.kind == 'lift-off' for e in events)
+        for e in events:
+            self.lift_off_events += e.kind == 'lift-off'
         self._s[i, :n2] = stepper.state
-        self._set_mode(i, stepper.mode)
+        self._set_mode(i, stepper.mode, mode)
         self._read_back(i, stepper)
 
     def _read_back(self, i: int, stepper: Stepper) -> None:

@@ -19,7 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _machine import print_machine  # noqa: E402
-from vload_ros.cli.sweep import local_client, run_sweep  # noqa: E402
+from vload_ros.cli.sweep import close_local, local_client, run_sweep  # noqa: E402
 from vload_ros.core.sweep import cases, parse_sweep, run_case  # noqa: E402
 
 
@@ -41,9 +41,7 @@ def _dask(todo: list[dict], workers: int) -> float:
             run_sweep(todo, Path(tmp) / 'sweep.parquet', client)
             return time.perf_counter() - t0
     finally:
-        cluster = client.cluster
-        client.close()
-        cluster.close()
+        close_local(client)
 
 
 def main() -> int:

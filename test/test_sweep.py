@@ -76,7 +76,7 @@ def test_sweep_validation_errors(data, message):
 def test_dask_sweep_equals_cases_run_one_by_one_and_resumes(tmp_path):
     pytest.importorskip('distributed')
     pq = pytest.importorskip('pyarrow.parquet')
-    from vload_ros.cli.sweep import local_client, run_sweep
+    from vload_ros.cli.sweep import close_local, local_client, run_sweep
 
     todo = cases(parse_sweep(SMALL))[:6]
     out = tmp_path / 'sweep.parquet'
@@ -88,9 +88,7 @@ def test_dask_sweep_equals_cases_run_one_by_one_and_resumes(tmp_path):
         assert run_sweep(todo[:4], out, client) == 4
         assert run_sweep(todo, out, client) == 2          # resumed: the first four are kept
     finally:
-        cluster = client.cluster
-        client.close()
-        cluster.close()
+        close_local(client)
     table = pq.read_table(out).to_pylist()
     expected = [row for case in todo for row in run_case(case)['rows']]
     key = lambda r: (r['key'], r['wheel'])              # noqa: E731
@@ -107,3 +105,23 @@ def test_dask_sweep_equals_cases_run_one_by_one_and_resumes(tmp_path):
                 assert got[name] == pytest.approx(value, rel=1e-10, abs=1e-300), name
             else:
                 assert got[name] == value, name
+
+
+def test_a_closing_worker_drops_only_its_heartbeat_failure():
+    pytest.importorskip('distributed')
+    import logging
+    import types
+    from distributed.core import Status
+    from vload_ros.cli.dask_quiet import _WhileClosing, HEARTBEAT_FAILED
+
+    worker = types.SimpleNamespace(status=Status.running)
+    quiet = _WhileClosing(worker)
+
+    def record(msg):
+        return logging.LogRecord('distributed.worker', logging.ERROR, __file__, 1, msg, (), None)
+
+    heartbeat = record(HEARTBEAT_FAILED + '.')
+    assert quiet.filter(heartbeat)                       # a running worker: still logged
+    worker.status = Status.closing
+    assert not quiet.filter(heartbeat)                   # closing: dropped
+    assert quiet.filter(record('Unexpected exception during heartbeat. Closing worker.'))

@@ -80,9 +80,20 @@ def local_client(workers: int):
     """Return a client of an embedded LocalCluster: processes, one thread each, 127.0.0.1."""
     from distributed import Client, LocalCluster
 
+    from .dask_quiet import QuietClose
+
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                            host='127.0.0.1', dashboard_address=None, env=dict(WORKER_ENV))
-    return Client(cluster)
+    client = Client(cluster)
+    client.register_plugin(QuietClose())
+    return client
+
+
+def close_local(client) -> None:
+    """Close the client of ``local_client`` and its cluster (the workers go first)."""
+    cluster = client.cluster
+    client.close()
+    cluster.close()
 
 
 def run_sweep(cases: list[dict], out: Path, client, history: bool = False,
@@ -157,10 +168,10 @@ def _main(argv) -> int:
     try:
         ran = run_sweep(todo, out, client, args.history or spec.history, meta, bar)
     finally:
-        cluster = client.cluster
-        client.close()
-        if cluster is not None and not args.scheduler:
-            cluster.close()
+        if args.scheduler:
+            client.close()
+        else:
+            close_local(client)
     if bar is not None:
         sys.stderr.write('\n')
     print(f'vload-sweep: {ran} cases run, {len(todo) - ran} already in {out}')

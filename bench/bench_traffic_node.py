@@ -21,8 +21,10 @@ the runs), all scheduled within the first 5 s. One run of this script measures:
    CPU per process; the fleet's CPU is the preset mix times those;
 3. lockstep: a traffic_node with ``use_sim_time``; ``/clock`` is published in steps of 10 ms as
    fast as the node answers (up to 8 clock messages ahead of the clouds received),
-   for ``--lockstep-seconds`` of simulated time: simulated seconds per wall second; and one
-   vehicle_node (hcm4) in lockstep the same way (the handshake on its front wrench).
+   for ``--lockstep-seconds`` of simulated time: simulated seconds per wall second, with its
+   worker process and without (``worker_process``), alternated ``--lockstep-repeats`` times
+   each, with the CPU of the node, its worker and this reader; and one vehicle_node (hcm4) in
+   lockstep the same way (the handshake on its front wrench).
 
 Run: ``source env.sh && python bench/bench_traffic_node.py`` (needs ``make build``).
 """

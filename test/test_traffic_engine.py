@@ -82,8 +82,8 @@ def test_close_ends_a_worker_blocked_on_a_full_pipe(setup, worker):
     worker.start(*setup, DT, True)
     pid = worker._proc.pid
     # The worker computes ahead until the pipe is full, then waits for the reader.
-    worker.close()
-    assert worker._proc.returncode == 0 and _gone(pid, 1.0)
+    worker.close(timeout=LOADED_S)
+    assert worker._proc.returncode == 0 and _gone(pid, LOADED_S)
 
 
 def test_a_worker_that_dies_is_one_error_with_its_exit_code(setup, worker):

@@ -13,6 +13,7 @@ retried while it does not find a node yet.
 """
 import os
 import signal
+import subprocess
 
 from _procs import (CLI_SPIN_S, log_of, python_errors, ros2, ros2_command, START_TIMEOUT_S,
                     STOP_TIMEOUT_S)
@@ -106,12 +107,35 @@ def test_param_set_takes_a_valid_value_and_refuses_an_invalid_one(running, env):
     assert running['vehicle_node'].proc.poll() is None, log_of(running['vehicle_node'])
 
 
+def _group_state(pgid):
+    """Return 'pid state wchan argv0' of the processes of group ``pgid`` (for a failure)."""
+    out = []
+    for entry in filter(str.isdigit, os.listdir('/proc')):
+        try:
+            with open(f'/proc/{entry}/stat') as f:
+                fields = f.read().rsplit(')', 1)[1].split()
+            if int(fields[2]) != pgid:
+                continue
+            with open(f'/proc/{entry}/wchan') as f:
+                wchan = f.read()
+            with open(f'/proc/{entry}/cmdline', 'rb') as f:
+                argv = f.read().split(b'\0')
+        except (OSError, ValueError):
+            continue
+        out.append(f'{entry} {fields[0]} {wchan} {b" ".join(argv[:4]).decode(errors="replace")}')
+    return '; '.join(out) or 'none'
+
+
 def test_ctrl_c_on_ros2_run_exits_0_without_traceback(running):
     for node in running.values():
         assert node.proc.poll() is None, log_of(node)[-3000:]
         os.killpg(node.proc.pid, signal.SIGINT)
     for node in running.values():
-        code = node.proc.wait(timeout=STOP_TIMEOUT_S)
+        try:
+            code = node.proc.wait(timeout=STOP_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f'{node.argv[3]} still runs {STOP_TIMEOUT_S:g} s after SIGINT; its '
+                        f'group: {_group_state(node.proc.pid)}\n{log_of(node)[-3000:]}')
         text = log_of(node)
         assert code == 0, f'{node.argv[3]} exit code {code}:\n{text[-3000:]}'
         assert not python_errors(text), python_errors(text)

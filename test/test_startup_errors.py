@@ -173,3 +173,43 @@ def test_a_section_for_another_node_is_no_near_miss(tmp_path):
                                              'vehicle_node')
     assert names == set()
     assert len(warnings) == 1 and '`vehicle_nodes`' in warnings[0], warnings
+
+
+STUCK = """
+import sys, time
+import rclpy
+from rclpy.node import Node
+from vload_ros.ros import node_main
+node_main.TEARDOWN_LIMIT_S = 0.5
+
+
+class Stuck(Node):
+    def __init__(self):
+        super().__init__('stuck_teardown')
+        rclpy.shutdown()            # the spin ends at once
+
+    def destroy_node(self):
+        time.sleep(120)             # a teardown that does not end
+
+
+sys.exit(node_main.run_node(Stuck, 'stuck_teardown', ['stuck']))
+"""
+
+
+def test_a_teardown_that_hangs_ends_with_exit_1_and_the_stacks(tmp_path):
+    import os
+    import sys
+    import time
+    import vload_ros
+    script = tmp_path / 'stuck.py'
+    script.write_text(STUCK)
+    root = os.path.dirname(os.path.dirname(vload_ros.__file__))
+    env = dict(ros_child_env(), PYTHONPATH=os.pathsep.join(
+        [root, os.environ.get('PYTHONPATH', '')]))
+    t0 = time.monotonic()
+    result = subprocess.run([sys.executable, str(script)], env=env, capture_output=True,
+                            text=True, timeout=START_TIMEOUT_S, stdin=subprocess.DEVNULL)
+    assert result.returncode == 1, result.stdout + result.stderr
+    assert time.monotonic() - t0 < 100.0, 'the watchdog did not end the teardown'
+    assert 'Timeout (0:00:00.500000)!' in result.stderr, result.stderr
+    assert 'in destroy_node' in result.stderr, result.stderr

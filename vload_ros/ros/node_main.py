@@ -10,13 +10,17 @@ under a wildcard key only warn).
 A node that cannot go on raises :class:`NodeFailure` from a callback: ONE ``FATAL`` line, exit
 code 1.
 
-Stopping: SIGINT or SIGTERM at any moment ends the node with exit code 0 and no traceback. The
+Stopping: SIGINT or SIGTERM at any moment ends the node with exit code 0 and no traceback. A
+teardown that outlasts ``TEARDOWN_LIMIT_S`` (seen once: a roughness_node spinning in rclpy's
+``Node.destroy_node`` for 20 minutes) ends the process with exit code 1 and every thread's stack
+on stderr (``faulthandler``: its watchdog thread needs no GIL). The
 console-script entry points (:mod:`vload_ros._entry`) handle a signal before ROS starts; from
 ``rclpy.init`` on, rclpy's handler shuts the context down and the spin returns. Once a stop is
 requested, errors of objects torn down half-made ("Exception ignored in ...") are not printed.
 """
 from __future__ import annotations
 
+import faulthandler
 import sys
 
 import rclpy
@@ -33,6 +37,8 @@ _INIT_ERRORS = (RCLError, getattr(_rclpy_impl, 'UnknownROSArgsError', RCLError))
 _PARAMETER_ERRORS = (ValueError, ParameterException)
 #: Longest wait of the spin loop (s) before it looks for a stop request again.
 SPIN_WAIT_S = 0.5
+#: Longest teardown (executor, node, context) after the spin ends, s.
+TEARDOWN_LIMIT_S = 30.0
 
 
 class NodeFailure(RuntimeError):
@@ -117,6 +123,7 @@ def _fatal(logger, exc) -> int:
 
 
 def _stop(node, executor) -> None:
+    faulthandler.dump_traceback_later(TEARDOWN_LIMIT_S, exit=True)
     try:
         if executor is not None:
             executor.shutdown(timeout_sec=1.0)
@@ -127,3 +134,4 @@ def _stop(node, executor) -> None:
             raise
     finally:
         rclpy.try_shutdown()
+        faulthandler.cancel_dump_traceback_later()

@@ -1,7 +1,8 @@
 """
 Benchmark of vload-sweep: Dask throughput per worker against the same cases run in one process.
 
-Runs the same cases (hcm4 and the two-axle truck on ISO 8608 roads, 20 s each at 1 ms) three
+Runs the same cases (hcm4 and the two-axle truck on ISO 8608 roads, 200 s each at 1 ms: about
+150 ms of work each, so that Dask's cost per task, about 10 ms, does not set the figure) three
 times in this run: one by one in this process (``run_case``), on an embedded LocalCluster with
 one worker, and with two workers. Prints cases per second, the throughput per worker against
 the sequential one (goal: within 10 %), the speed-up of two workers over one, and the load
@@ -35,7 +36,7 @@ def _cases(n: int, duration: float) -> list[dict]:
 def _dask(todo: list[dict], workers: int) -> float:
     client = local_client(workers)
     try:
-        client.submit(run_case, todo[0]).result()           # workers warm (imports)
+        client.run(run_case, todo[0])                       # every worker warm (imports)
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
             run_sweep(todo, Path(tmp) / 'sweep.parquet', client)
@@ -48,7 +49,7 @@ def main() -> int:
     """Print the three throughputs and their ratios."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     ap.add_argument('--cases', type=int, default=40)
-    ap.add_argument('--duration', type=float, default=20.0, help='s per case')
+    ap.add_argument('--duration', type=float, default=200.0, help='s per case')
     args = ap.parse_args()
     print(f'# bench_sweep: {time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())}')
     print(f'# command: python bench/bench_sweep.py {" ".join(sys.argv[1:])}'.rstrip())

@@ -80,10 +80,14 @@ def local_client(workers: int):
     """Return a client of an embedded LocalCluster: processes, one thread each, 127.0.0.1."""
     from distributed import Client, LocalCluster
 
+    import dask
     from .dask_quiet import QuietClose
 
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           host='127.0.0.1', dashboard_address=None, env=dict(WORKER_ENV))
+    # Dask's nanny sets MALLOC_TRIM_THRESHOLD_=65536 in its workers: glibc then returns the
+    # batch engine's large temporaries to the system at each free, and a case ran 1.55x slower.
+    with dask.config.set({'distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_': None}):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               host='127.0.0.1', dashboard_address=None, env=dict(WORKER_ENV))
     client = Client(cluster)
     client.register_plugin(QuietClose())
     return client

@@ -230,12 +230,9 @@ def real_time(ctx, args, label, settings):
           f'{int(last["skipped_steps"]) - int(first["skipped_steps"])}')
     print(f'  CPU of traffic_node (/proc): {cpu:.1f} % of one core; late ticks {late} of {steps}'
           f' = {100.0 * late / max(steps, 1):.3f} %')
-    per_thread = sorted(((th1.get(k, 0.0) - th0.get(k, 0.0), k) for k in th1), reverse=True)
-    print('  CPU by thread (% of one core): ' + ', '.join(
-        f'{name} {100.0 * sec / (w1 - w0):.1f}' for sec, name in per_thread if sec > 0.005))
+    print(f'  CPU by thread (% of one core): {_thread_shares(th0, th1, w1 - w0)}')
     for key in ('integration', 'messages', 'publishing'):
-        vals = [float(d[f'cost_{key}_us_per_step']) for d in mine[1:]]
-        print(f'  cost {key:>11}: {sum(vals) / len(vals):7.2f} us per step')
+        print(f'  cost {key:>11}: {_mean_cost(mine[1:], key):7.2f} us per step')
     print(f'  clouds received here: {(n1 - n0) / (w1 - w0):.1f} /s')
     print(f'  goals: RTF >= 0.999 {"yes" if rtf >= 0.999 else "NO"}, at most one core '
           f'{"yes" if cpu <= 100.0 else "NO"}')
@@ -284,6 +281,13 @@ def vehicle_nodes(ctx, args):
     print(f'  the fleet as 100 vehicle_nodes: {fleet:.0f} % of one core = '
           f'{fleet / 100.0:.1f} cores (this machine has {os.cpu_count()})')
     return fleet
+
+
+def _thread_shares(th0, th1, wall):
+    """'name percent, ...' of each thread's CPU between two ``thread_cpu_seconds`` readings."""
+    per_thread = sorted(((th1.get(k, 0.0) - th0.get(k, 0.0), k) for k in th1), reverse=True)
+    return ', '.join(f'{name} {100.0 * sec / wall:.1f}' for sec, name in per_thread
+                     if sec > 0.005)
 
 
 def _mean_cost(diags, key):
@@ -381,9 +385,7 @@ def _traffic_lockstep(ctx, args, clock, worker: bool, run: int):
           f'({"/".join(d["vehicles_on_road"] for d in mine[-1:])} vehicles on the road)')
     print(f'    CPU (% of one core): traffic_node {cpu[0]:.0f}, its worker '
           f'{sum(cpu[1:]):.0f}, this reader {here:.0f}')
-    per_thread = sorted(((th1.get(k, 0.0) - th0.get(k, 0.0), k) for k in th1), reverse=True)
-    print('    traffic_node by thread: ' + ', '.join(
-        f'{name} {100.0 * sec / wall:.1f}' for sec, name in per_thread if sec > 0.005))
+    print(f'    traffic_node by thread: {_thread_shares(th0, th1, wall)}')
     costs = ', '.join(
         f'{key} {_mean_cost(mine[1:], key):.1f}' for key in ('integration', 'messages',
                                                              'publishing'))

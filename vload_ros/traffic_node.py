@@ -153,7 +153,7 @@ class TrafficNode(TickedNode):
         t_b = perf()
         topics.publish_loads(cloud)
         if topics.per_vehicle is not None:
-            topics.per_vehicle.step(self._engine.sim, t_ns)
+            topics.per_vehicle.step(self._engine.sim, record.points, t_ns)
         costs.messages += t_b - t_a
         costs.publishing += perf() - t_b
         costs.steps += 1

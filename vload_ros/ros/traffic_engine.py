@@ -20,15 +20,14 @@ import struct
 import subprocess
 import sys
 import tempfile
-from typing import Iterator
+from typing import Iterator, NamedTuple
 
 from .traffic_messages import POINT_STEP, PointBuffer
 from ..cli.common import ONE_BLAS_THREAD
 from ..core.traffic import TrafficSim, vehicle_record
 
 
-@dataclasses.dataclass(frozen=True)
-class TrafficCounts:
+class TrafficCounts(NamedTuple):
     """Running counts of a traffic: vehicles and tyres on the road, entered, left, lift-offs."""
 
     on_road: int = 0
@@ -87,12 +86,20 @@ class LocalTraffic:
         """Nothing to release."""
 
 
-#: Record header: generation, step, points, the counts (5), bytes of the vehicle changes.
+#: Record header: generation, step, points, bytes of the vehicle changes, the counts (5).
 RECORD_HEAD = struct.Struct('<IqIIIIIII')
 #: Request header: bytes of the pickled request that follows.
 REQUEST_HEAD = struct.Struct('<I')
 #: Size of the worker's output pipe (the steps it may compute ahead), bytes.
 PIPE_BYTES = 1 << 20
+
+
+def encode_record(generation: int, record: StepRecord) -> bytes:
+    """Return ``record`` of run ``generation`` as the worker writes it (``_read`` reads it)."""
+    meta = pickle.dumps((record.entered, record.left)) if record.entered or record.left else b''
+    head = RECORD_HEAD.pack(generation, record.step, len(record.points) // POINT_STEP, len(meta),
+                            *record.counts)
+    return b''.join((head, meta, record.points))
 
 
 class WorkerError(RuntimeError):
@@ -151,15 +158,13 @@ class WorkerTraffic:
 
     def _read(self) -> StepRecord | None:
         """Read one record; None if it belongs to an earlier run."""
-        head = self._exactly(RECORD_HEAD.size)
-        gen, step, n, on_road, tyres, entered, left, lifts, nmeta = RECORD_HEAD.unpack(head)
+        gen, step, n, nmeta, *counts = RECORD_HEAD.unpack(self._exactly(RECORD_HEAD.size))
         meta = self._exactly(nmeta) if nmeta else None
         points = self._exactly(n * POINT_STEP)
         if gen != self._generation:
             return None
         came, went = pickle.loads(meta) if meta else ([], [])
-        return StepRecord(step, points, came, went,
-                          TrafficCounts(on_road, tyres, entered, left, lifts))
+        return StepRecord(step, points, came, went, TrafficCounts(*counts))
 
     def _exactly(self, size: int) -> bytes:
         data = self._proc.stdout.read(size)

@@ -24,7 +24,7 @@ from std_msgs.msg import String
 
 from .fast_publish import (decode_mismatches, diagnostic_array_encoder, diagnostics_cases,
                            publish_function)
-from .traffic_messages import cloud_cases, LoadCloud
+from .traffic_messages import cloud_arrays, cloud_cases, LoadCloud
 from .vehicle_messages import VehicleMessages
 from .vehicle_topics import BODY_QOS, NO_EVENTS, qos_profiles
 from ..core.traffic.fleet import tyre_y
@@ -112,27 +112,28 @@ class PerVehicleTopics:
             for pub in entry[1]:
                 self._node.destroy_publisher(pub)
 
-    def step(self, sim, t_ns: int) -> None:
-        """Publish what ``sim`` (a ``TrafficSim``) did in its step: who left, entered, loads."""
+    def step(self, sim, points: bytes, t_ns: int) -> None:
+        """Follow ``sim``'s vehicles (a ``TrafficSim``), publish the step's cloud ``points``."""
         for v in sim.left:
             self.remove(v.vid)
         for v in sim.entered:
             self.add(v)
-        self.publish(sim.loads(), *divmod(t_ns, 1_000_000_000))
+        self.publish(cloud_arrays(points), *divmod(t_ns, 1_000_000_000))
 
     def clear(self) -> None:
         """Destroy every vehicle's publishers."""
         for vid in list(self._vehicles):
             self.remove(vid)
 
-    def publish(self, loads, sec: int, nanosec: int) -> None:
-        """Publish every vehicle's wrenches and points of one step (``loads`` by vehicle)."""
-        if not loads.force.size:
+    def publish(self, points: np.ndarray, sec: int, nanosec: int) -> None:
+        """Publish every vehicle's wrenches and points of one step (``POINT_DTYPE``, ordered)."""
+        if not points.size:
             return
-        starts = np.flatnonzero(np.r_[True, loads.vehicle[1:] != loads.vehicle[:-1]])
-        ends = np.r_[starts[1:], loads.force.size]
-        force, x, z = loads.force.tolist(), loads.x.tolist(), loads.z.tolist()
-        for vid, a, b in zip(loads.vehicle[starts].tolist(), starts.tolist(), ends.tolist()):
+        vehicle = points['vehicle']
+        starts = np.flatnonzero(np.r_[True, vehicle[1:] != vehicle[:-1]])
+        ends = np.r_[starts[1:], points.size]
+        force, x, z = points['force'].tolist(), points['x'].tolist(), points['z'].tolist()
+        for vid, a, b in zip(vehicle[starts].tolist(), starts.tolist(), ends.tolist()):
             entry = self._vehicles.get(vid)
             if entry is None:
                 continue

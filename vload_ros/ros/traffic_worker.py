@@ -4,9 +4,9 @@ The worker process of traffic_node's lockstep: ``python -m vload_ros.ros.traffic
 Started by ``traffic_engine.WorkerTraffic``. It reads requests from stdin: a header
 (``REQUEST_HEAD``) and a pickle of (generation, path of the setup pickle). The setup is the
 traffic description, the road, dt and the tyre law. For each, the worker starts a
-``TrafficSim`` and writes its steps to stdout, one record each (``RECORD_HEAD``, the vehicle
-changes if any, the points), from step 0 on, as far ahead as the pipe holds. Between steps it
-looks for a new request. It ends at the end of its input, or when its reader goes.
+``TrafficSim`` and writes its steps to stdout, one record each
+(``traffic_engine.encode_record``), from step 0 on, as far ahead as the pipe holds. Between
+steps it looks for a new request. It ends at the end of its input, or when its reader goes.
 
 The worker runs in its own session, and ignores SIGINT and SIGTERM: the node ends it by closing
 its input (also when the node dies).
@@ -20,8 +20,7 @@ import select
 import signal
 import sys
 
-from .traffic_engine import LocalTraffic, PIPE_BYTES, RECORD_HEAD, REQUEST_HEAD, StepRecord
-from .traffic_messages import POINT_STEP
+from .traffic_engine import encode_record, LocalTraffic, PIPE_BYTES, REQUEST_HEAD, StepRecord
 
 #: Steps that share one road lookup (``TrafficSim.run``) between looks for a request.
 BLOCK_STEPS = 10
@@ -53,12 +52,7 @@ def _read_request(fd: int):
 
 
 def _write(fd: int, generation: int, record: StepRecord) -> None:
-    c = record.counts
-    meta = pickle.dumps((record.entered, record.left)) if record.entered or record.left else b''
-    data = b''.join((RECORD_HEAD.pack(generation, record.step, len(record.points) // POINT_STEP,
-                                      c.on_road, c.tyres, c.entered, c.left, c.lift_offs,
-                                      len(meta)), meta, record.points))
-    view = memoryview(data)
+    view = memoryview(encode_record(generation, record))
     while view:
         view = view[os.write(fd, view):]
 
